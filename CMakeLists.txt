@@ -1,0 +1,46 @@
+cmake_minimum_required(VERSION 3.25)
+project(Markerless VERSION 0.1.0 LANGUAGES CXX)
+
+# Markerless: markerless multi-view human motion capture.
+# Modules live under src/markerless/<module>/, one static library each; see docs/MODULES.md.
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(MARKERLESS_BUILD_TESTS "Build the unit tests" ON)
+option(MARKERLESS_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+set(MARKERLESS_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address' (ASan+UBSan) or 'thread' (TSan)")
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+add_compile_options(-Wall -Wextra -Wno-sign-compare)
+if(MARKERLESS_SANITIZE STREQUAL "address")
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+elseif(MARKERLESS_SANITIZE STREQUAL "thread")
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+elseif(NOT MARKERLESS_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "MARKERLESS_SANITIZE must be empty, 'address' or 'thread'")
+endif()
+
+list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
+include(MarkerlessHelpers)
+include(MarkerlessDependencies)
+
+# Where tests and benchmarks find the real data: $MARKERLESS_DATA, else this default.
+set(MARKERLESS_DEFAULT_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data")
+
+if(MARKERLESS_BUILD_TESTS)
+  enable_testing()
+endif()
+
+add_subdirectory(src/markerless)

@@ -1,0 +1,27 @@
+# Third-party dependencies, all from Debian packages (scripts/install_dependencies.sh).
+# Each module links only what it needs, PRIVATE unless its headers expose the type.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(assimp REQUIRED)
+find_package(TBB REQUIRED)
+find_package(Threads REQUIRED)
+if(MARKERLESS_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(MARKERLESS_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()
+
+# OpenCV: Debian splits it into per-module -dev packages that ship no CMake config,
+# so the few modules we use are found directly and wrapped as imported targets.
+find_path(OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
+foreach(module core imgproc imgcodecs videoio calib3d)
+  find_library(OPENCV_${module}_LIBRARY NAMES opencv_${module} REQUIRED)
+  add_library(opencv::${module} UNKNOWN IMPORTED)
+  set_target_properties(opencv::${module} PROPERTIES
+    IMPORTED_LOCATION "${OPENCV_${module}_LIBRARY}"
+    INTERFACE_INCLUDE_DIRECTORIES "${OPENCV_INCLUDE_DIR}")
+endforeach()

@@ -1,0 +1,6 @@
+# Modules bottom to top; a module only links modules listed before it.
+add_subdirectory(util)
+add_subdirectory(geometry)
+add_subdirectory(body)
+add_subdirectory(io)
+add_subdirectory(exe)
