@@ -2,5 +2,8 @@
 add_subdirectory(util)
 add_subdirectory(geometry)
 add_subdirectory(body)
+add_subdirectory(camera)
+add_subdirectory(image)
+add_subdirectory(render)
 add_subdirectory(io)
 add_subdirectory(exe)

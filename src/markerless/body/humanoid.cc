@@ -49,9 +49,9 @@ Skeleton MakeSampleHumanoid(double height_m) {
                          {Degrees(-90, 20)});
     set_end(toes, {0, 0, 0.06});
   }
-  add("lowerback", "root", {0, 0.02, 0}, {D::kRx, D::kRy, D::kRz},
+  add("lowerback", "root", {0, 0, 0}, {D::kRx, D::kRy, D::kRz},
       {Degrees(-20, 45), Degrees(-30, 30), Degrees(-30, 30)});
-  add("upperback", "lowerback", {0, 0.12, 0}, {D::kRx, D::kRy, D::kRz},
+  add("upperback", "lowerback", {0, 0.14, 0}, {D::kRx, D::kRy, D::kRz},
       {Degrees(-20, 45), Degrees(-30, 30), Degrees(-30, 30)});
   add("thorax", "upperback", {0, 0.12, 0}, {D::kRx, D::kRy, D::kRz},
       {Degrees(-20, 45), Degrees(-30, 30), Degrees(-30, 30)});

@@ -18,5 +18,10 @@ const std::vector<Command>& Commands();
 
 // Each command's entry point (defined in <name>_command.cc).
 int RunVersion(int argc, char** argv);
+int RunDemo(int argc, char** argv);
+int RunInfo(int argc, char** argv);
+int RunBody(int argc, char** argv);
+int RunPose(int argc, char** argv);
+int RunConvert(int argc, char** argv);
 
 }  // namespace markerless

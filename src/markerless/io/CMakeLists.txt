@@ -2,7 +2,20 @@
 markerless_add_library(io
   SOURCES
     text_reader.cc
+    asf_amc.cc
+    bvh.cc
+    motion_io.cc
+    makehuman.cc
+    mesh_io.cc
+    body_file.cc
+    body_source.cc
   PUBLIC_LINK markerless_body
-  PRIVATE_LINK nlohmann_json::nlohmann_json)
+  PRIVATE_LINK nlohmann_json::nlohmann_json assimp::assimp)
 
 markerless_add_test(io text_reader_test SOURCES text_reader_test.cc LINK markerless_io)
+markerless_add_test(io mesh_io_test SOURCES mesh_io_test.cc LINK markerless_io)
+markerless_add_test(io body_file_test SOURCES body_file_test.cc LINK markerless_io assimp::assimp nlohmann_json::nlohmann_json)
+markerless_add_test(io bvh_test SOURCES bvh_test.cc LINK markerless_io)
+markerless_add_test(io motion_io_test SOURCES motion_io_test.cc LINK markerless_io)
+markerless_add_test(io asf_amc_test SOURCES asf_amc_test.cc LINK markerless_io)
+markerless_add_test(io makehuman_test SOURCES makehuman_test.cc LINK markerless_io)

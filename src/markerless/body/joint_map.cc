@@ -1,0 +1,228 @@
+#include "markerless/body/joint_map.h"
+
+#include <cassert>
+
+#include "markerless/util/error.h"
+
+namespace markerless {
+
+namespace {
+
+// One row per anatomical joint; see the table in the header. alias: an H-Anim 2.0 name or "".
+struct JointNameRow {
+  const char* hanim;
+  const char* cmu_asf;
+  const char* cmu_bvh;
+  const char* makehuman_cmu;
+  const char* alias;
+};
+
+constexpr JointNameRow kJointNameTable[] = {
+    {"humanoid_root", "root", "Hips", "Hips", "HumanoidRoot"},
+    {"l_hip", "lfemur", "LeftHip", "LeftUpLeg", ""},
+    {"l_knee", "ltibia", "LeftKnee", "LeftLeg", ""},
+    {"l_ankle", "lfoot", "LeftAnkle", "LeftFoot", "l_talocrural"},
+    {"l_metatarsal", "ltoes", "LeftToe", "LeftToeBase", "l_metatarsophalangeal_2"},
+    {"r_hip", "rfemur", "RightHip", "RightUpLeg", ""},
+    {"r_knee", "rtibia", "RightKnee", "RightLeg", ""},
+    {"r_ankle", "rfoot", "RightAnkle", "RightFoot", "r_talocrural"},
+    {"r_metatarsal", "rtoes", "RightToe", "RightToeBase", "r_metatarsophalangeal_2"},
+    {"vl5", "lowerback", "lowerback", "LowerBack", ""},
+    {"vl1", "upperback", "Chest", "Spine", ""},
+    {"vt6", "thorax", "Chest2", "Spine1", ""},
+    {"vc7", "lowerneck", "lowerneck", "Neck", ""},
+    {"vc4", "upperneck", "Neck", "Neck1", ""},
+    {"skullbase", "head", "Head", "Head", ""},
+    {"l_sternoclavicular", "lclavicle", "LeftCollar", "LeftShoulder", ""},
+    {"l_shoulder", "lhumerus", "LeftShoulder", "LeftArm", ""},
+    {"l_elbow", "lradius", "LeftElbow", "LeftForeArm", ""},
+    {"l_wrist", "lwrist", "LeftWrist", "LeftHand", "l_radiocarpal"},
+    {"l_midcarpal_3", "lhand", "lhand", "LeftFingerBase", ""},
+    {"l_metacarpophalangeal_3", "lfingers", "LFingers", "LeftHandFinger1", ""},
+    {"l_carpometacarpal_1", "lthumb", "LThumb", "LThumb", ""},
+    {"r_sternoclavicular", "rclavicle", "RightCollar", "RightShoulder", ""},
+    {"r_shoulder", "rhumerus", "RightShoulder", "RightArm", ""},
+    {"r_elbow", "rradius", "RightElbow", "RightForeArm", ""},
+    {"r_wrist", "rwrist", "RightWrist", "RightHand", "r_radiocarpal"},
+    {"r_midcarpal_3", "rhand", "rhand", "RightFingerBase", ""},
+    {"r_metacarpophalangeal_3", "rfingers", "RFingers", "RightHandFinger1", ""},
+    {"r_carpometacarpal_1", "rthumb", "RThumb", "RThumb", ""},
+};
+
+constexpr int kMinNamesForDetection = 6;
+
+const JointNameRow* FindRow(std::string_view hanim_name) {
+  for (const JointNameRow& row : kJointNameTable)
+    if (hanim_name == row.hanim || (row.alias[0] != '\0' && hanim_name == row.alias)) return &row;
+  return nullptr;
+}
+
+// The joint of a row in a skeleton following `naming` (tries the alias for H-Anim).
+std::optional<int> FindRowJoint(const Skeleton& skeleton, const JointNameRow& row,
+                                JointNaming naming) {
+  switch (naming) {
+    case JointNaming::kCmuAsf: return skeleton.FindJoint(row.cmu_asf);
+    case JointNaming::kCmuBvh: return skeleton.FindJoint(row.cmu_bvh);
+    case JointNaming::kMakeHumanCmu: return skeleton.FindJoint(row.makehuman_cmu);
+    case JointNaming::kHAnim:
+      if (std::optional<int> joint = skeleton.FindJoint(row.hanim)) return joint;
+      if (row.alias[0] != '\0') return skeleton.FindJoint(row.alias);
+      return std::nullopt;
+  }
+  return std::nullopt;
+}
+
+constexpr JointNaming kAllNamings[] = {JointNaming::kCmuAsf, JointNaming::kCmuBvh,
+                                       JointNaming::kMakeHumanCmu, JointNaming::kHAnim};
+
+}  // namespace
+
+const char* JointNamingName(JointNaming naming) {
+  switch (naming) {
+    case JointNaming::kCmuAsf: return "cmu_asf";
+    case JointNaming::kCmuBvh: return "cmu_bvh";
+    case JointNaming::kMakeHumanCmu: return "makehuman_cmu";
+    case JointNaming::kHAnim: return "hanim";
+  }
+  return "unknown";
+}
+
+std::optional<JointNaming> DetectJointNaming(const Skeleton& skeleton) {
+  int best_count = 0;
+  int second_count = 0;
+  std::optional<JointNaming> best;
+  for (JointNaming naming : kAllNamings) {
+    int count = 0;
+    for (const JointNameRow& row : kJointNameTable)
+      if (FindRowJoint(skeleton, row, naming)) ++count;
+    if (count > best_count) {
+      second_count = best_count;
+      best_count = count;
+      best = naming;
+    } else if (count > second_count) {
+      second_count = count;
+    }
+  }
+  if (best_count < kMinNamesForDetection || best_count == second_count) return std::nullopt;
+  return best;
+}
+
+std::optional<int> FindJointByCanonicalName(const Skeleton& skeleton, std::string_view hanim_name) {
+  const JointNameRow* row = FindRow(hanim_name);
+  if (row == nullptr) return std::nullopt;
+  const std::optional<JointNaming> naming = DetectJointNaming(skeleton);
+  if (!naming) return std::nullopt;
+  return FindRowJoint(skeleton, *row, *naming);
+}
+
+std::optional<std::string> CanonicalJointName(const Skeleton& skeleton, int joint) {
+  MARKERLESS_CHECK(joint >= 0 && joint < skeleton.NumJoints(),
+                   "joint index {} is not in a {}-joint skeleton", joint, skeleton.NumJoints());
+  const std::optional<JointNaming> naming = DetectJointNaming(skeleton);
+  if (!naming) return std::nullopt;
+  for (const JointNameRow& row : kJointNameTable)
+    if (FindRowJoint(skeleton, row, *naming) == joint) return std::string(row.hanim);
+  return std::nullopt;
+}
+
+std::optional<std::string> ConventionJointName(std::string_view hanim_name, JointNaming naming) {
+  const JointNameRow* row = FindRow(hanim_name);
+  if (row == nullptr) return std::nullopt;
+  switch (naming) {
+    case JointNaming::kCmuAsf: return std::string(row->cmu_asf);
+    case JointNaming::kCmuBvh: return std::string(row->cmu_bvh);
+    case JointNaming::kMakeHumanCmu: return std::string(row->makehuman_cmu);
+    case JointNaming::kHAnim: return std::string(row->hanim);
+  }
+  return std::nullopt;
+}
+
+// --- HumanEva evaluation joints ---------------------------------------------------------------
+
+namespace {
+
+struct EvalJointRow {
+  const char* name;       // EvalJointName
+  const char* canonical;  // the joint whose frame holds the point
+  const char* fallback;   // tried when `canonical` is absent, or nullptr
+  bool bone_midpoint;     // the midpoint of the joint's bone instead of its origin
+};
+
+// In EvalJoint order.
+constexpr EvalJointRow kEvalJointTable[kNumEvalJoints] = {
+    {"pelvis", "humanoid_root", nullptr, false},
+    {"thorax", "vc7", "vc4", false},
+    {"head", "skullbase", nullptr, true},
+    {"l_shoulder", "l_shoulder", nullptr, false},
+    {"l_elbow", "l_elbow", nullptr, false},
+    {"l_wrist", "l_wrist", nullptr, false},
+    {"r_shoulder", "r_shoulder", nullptr, false},
+    {"r_elbow", "r_elbow", nullptr, false},
+    {"r_wrist", "r_wrist", nullptr, false},
+    {"l_hip", "l_hip", nullptr, false},
+    {"l_knee", "l_knee", nullptr, false},
+    {"l_ankle", "l_ankle", nullptr, false},
+    {"r_hip", "r_hip", nullptr, false},
+    {"r_knee", "r_knee", nullptr, false},
+    {"r_ankle", "r_ankle", nullptr, false},
+};
+
+}  // namespace
+
+const char* EvalJointName(EvalJoint joint) {
+  const int index = static_cast<int>(joint);
+  if (index < 0 || index >= kNumEvalJoints) return "unknown";
+  return kEvalJointTable[index].name;
+}
+
+EvalJointSet MakeEvalJointSet(const Skeleton& skeleton) {
+  const std::optional<JointNaming> naming = DetectJointNaming(skeleton);
+  MARKERLESS_CHECK(naming.has_value(),
+                   "the skeleton's joint names (first '{}') follow no known convention (CMU ASF, "
+                   "CMU BVH, MakeHuman cmu_mb, H-Anim)",
+                   skeleton.NumJoints() > 0 ? skeleton.joint(0).name : std::string());
+  EvalJointSet set;
+  for (int i = 0; i < kNumEvalJoints; ++i) {
+    const EvalJointRow& row = kEvalJointTable[i];
+    std::optional<int> joint = FindJointByCanonicalName(skeleton, row.canonical);
+    if (!joint && row.fallback) joint = FindJointByCanonicalName(skeleton, row.fallback);
+    MARKERLESS_CHECK(joint.has_value(),
+                     "the skeleton has no joint for evaluation joint '{}' (needs '{}' = '{}' in "
+                     "the {} convention)",
+                     row.name, row.canonical,
+                     ConventionJointName(row.canonical, *naming).value_or("?"),
+                     JointNamingName(*naming));
+    set.joint[i] = *joint;
+    set.point_in_joint[i] = Eigen::Vector3d::Zero();
+    if (row.bone_midpoint) {
+      // Tip of the bone: its end site, else the mean of its children's origins.
+      const Joint& bone = skeleton.joint(*joint);
+      Eigen::Vector3d tip = Eigen::Vector3d::Zero();
+      if (bone.end_site) {
+        tip = *bone.end_site;
+      } else {
+        const std::vector<int> children = skeleton.Children(*joint);
+        MARKERLESS_CHECK(!children.empty(),
+                         "evaluation joint '{}' is the midpoint of bone '{}', which has neither "
+                         "an end site nor children",
+                         row.name, bone.name);
+        for (int child : children) tip += skeleton.joint(child).offset_in_parent;
+        tip /= static_cast<double>(children.size());
+      }
+      set.point_in_joint[i] = 0.5 * tip;
+    }
+  }
+  return set;
+}
+
+std::array<Eigen::Vector3d, kNumEvalJoints> EvalJointPositions(
+    const EvalJointSet& set, const JointTransforms& world_from_joint) {
+  std::array<Eigen::Vector3d, kNumEvalJoints> point_in_world;
+  for (int i = 0; i < kNumEvalJoints; ++i) {
+    assert(set.joint[i] >= 0 && set.joint[i] < static_cast<int>(world_from_joint.size()));
+    point_in_world[i] = world_from_joint[set.joint[i]] * set.point_in_joint[i];
+  }
+  return point_in_world;
+}
+
+}  // namespace markerless

@@ -1,0 +1,343 @@
+#include "markerless/body/skinning.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+#include <thread>
+
+#include "markerless/body/body_builders.h"
+#include "markerless/body/humanoid.h"
+#include "markerless/util/error.h"
+#include "markerless/util/random.h"
+
+// GCC warns about free() on memory from the (replaced) operator new, which is what it is here.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
+// --- Allocation counting -------------------------------------------------------------------
+// Every operator new of the program is counted; outside sanitizer builds malloc/calloc/realloc
+// are interposed too, which also catches Eigen's aligned_malloc (it calls std::malloc).
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  ++g_allocations;
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return operator new(size); }
+void* operator new(std::size_t size, std::align_val_t align) {
+  ++g_allocations;
+  const std::size_t alignment = static_cast<std::size_t>(align);
+  if (void* p = std::aligned_alloc(alignment, (size + alignment - 1) / alignment * alignment))
+    return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size, std::align_val_t align) { return operator new(size, align); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__) && defined(__GLIBC__)
+#define MARKERLESS_COUNT_MALLOC 1
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* malloc(std::size_t size) {
+  ++g_allocations;
+  return __libc_malloc(size);
+}
+void* calloc(std::size_t count, std::size_t size) {
+  ++g_allocations;
+  return __libc_calloc(count, size);
+}
+void* realloc(void* p, std::size_t size) {
+  ++g_allocations;
+  return __libc_realloc(p, size);
+}
+}
+#endif
+
+namespace markerless {
+namespace {
+
+// Random values inside each channel's limits (unbounded channels within +-1).
+Eigen::VectorXd RandomFrame(const Skeleton& skeleton, RandomStream* random) {
+  Eigen::VectorXd frame(skeleton.NumChannels());
+  for (int j = 0; j < skeleton.NumJoints(); ++j) {
+    const Joint& joint = skeleton.joint(j);
+    for (std::size_t c = 0; c < joint.channels.size(); ++c) {
+      const ChannelLimits& limits = joint.limits[c];
+      const double lower = std::isfinite(limits.lower) ? limits.lower : -1.0;
+      const double upper = std::isfinite(limits.upper) ? limits.upper : 1.0;
+      frame[skeleton.ChannelOffset(j) + c] = random->Uniform(lower, upper);
+    }
+  }
+  return frame;
+}
+
+// LBS straight from the BodyModel in double precision: v = sum_i w_i W_i(q) W_i(bind)^-1 v0.
+std::vector<Eigen::Vector3d> NaiveSkin(const BodyModel& body, const Eigen::VectorXd& frame) {
+  JointTransforms posed, bind;
+  ComputeJointTransforms(body.skeleton, frame, &posed);
+  ComputeJointTransforms(body.skeleton, body.bind_frame, &bind);
+  const SkinWeights& w = body.skin.weights;
+  std::vector<Eigen::Vector3d> out(body.skin.NumVertices());
+  for (int v = 0; v < body.skin.NumVertices(); ++v) {
+    double sum = 0.0;
+    for (int k = w.offsets[v]; k < w.offsets[v + 1]; ++k) sum += w.weights[k];
+    Eigen::Matrix4d blended = Eigen::Matrix4d::Zero();
+    for (int k = w.offsets[v]; k < w.offsets[v + 1]; ++k)
+      blended += (w.weights[k] / sum) *
+                 (posed[w.joints[k]].matrix() * bind[w.joints[k]].inverse().matrix());
+    out[v] = (blended * body.skin.vertices[v].cast<double>().homogeneous()).hnormalized();
+  }
+  return out;
+}
+
+double MaxDistance(const std::vector<Eigen::Vector3f>& a, const std::vector<Eigen::Vector3d>& b) {
+  EXPECT_EQ(a.size(), b.size());
+  double worst = 0.0;
+  for (std::size_t v = 0; v < a.size(); ++v)
+    worst = std::max(worst, (a[v].cast<double>() - b[v]).norm());
+  return worst;
+}
+
+// A body over the cylinder mesh with up to 7 random influences per vertex (every kernel).
+BodyModel RandomWeightBody(const Skeleton& skeleton, std::uint64_t seed) {
+  BodyModel body = MakeCylinderBody(skeleton);
+  RandomStream random(seed);
+  SkinWeights weights;
+  for (int v = 0; v < body.skin.NumVertices(); ++v) {
+    std::vector<std::pair<int, float>> row;
+    const int count = 1 + static_cast<int>(random.Index(7));
+    for (int k = 0; k < count; ++k)
+      row.emplace_back(static_cast<int>(random.Index(skeleton.NumJoints())),
+                       static_cast<float>(random.Uniform(0.05, 1.0)));
+    weights.AddVertex(row);
+  }
+  weights.Normalize();
+  body.skin.weights = weights;
+  return body;
+}
+
+TEST(Skinning, BindPoseReturnsBindMesh) {
+  Skeleton skeleton = MakeSampleHumanoid();
+  // A bind pose other than rest, to exercise the inverse bind matrices.
+  for (const BodyModel& base : {MakeCylinderBody(skeleton), MakeProceduralBody(skeleton)}) {
+    BodyModel body = base;
+    const SkinningModel model(body);
+    SkinningScratch scratch(model);
+    PoseSkin(model, body.bind_frame, &scratch);
+    double worst = 0.0;
+    for (int v = 0; v < body.skin.NumVertices(); ++v)
+      worst = std::max(worst, double{(scratch.vertices[v] - body.skin.vertices[v]).norm()});
+    EXPECT_LT(worst, 1e-5) << body.name;
+  }
+  RandomStream random(11);
+  BodyModel body = MakeProceduralBody(skeleton);
+  body.bind_frame = RandomFrame(skeleton, &random);  // same mesh, declared bound elsewhere
+  const SkinningModel model(body);
+  SkinningScratch scratch;
+  PoseSkin(model, body.bind_frame, &scratch);
+  double worst = 0.0;
+  for (int v = 0; v < body.skin.NumVertices(); ++v)
+    worst = std::max(worst, double{(scratch.vertices[v] - body.skin.vertices[v]).norm()});
+  EXPECT_LT(worst, 1e-5);
+}
+
+TEST(Skinning, RigidVertexMovesWithItsJoint) {
+  const Skeleton skeleton = MakeSampleHumanoid();
+  const BodyModel body = MakeCylinderBody(skeleton);
+  const SkinningModel model(body);
+  SkinningScratch scratch(model);
+  RandomStream random(5);
+  JointTransforms bind;
+  ComputeJointTransforms(skeleton, body.bind_frame, &bind);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Eigen::VectorXd frame = RandomFrame(skeleton, &random);
+    PoseSkin(model, frame, &scratch);
+    for (int v = 0; v < body.skin.NumVertices(); ++v) {
+      ASSERT_EQ(body.skin.weights.offsets[v + 1] - body.skin.weights.offsets[v], 1);
+      const int joint = body.skin.weights.joints[body.skin.weights.offsets[v]];
+      const Eigen::Vector3d expected = scratch.world_from_joint[joint] *
+                                       (bind[joint].inverse() * body.skin.vertices[v].cast<double>());
+      ASSERT_LT((scratch.vertices[v].cast<double>() - expected).norm(), 1e-5) << v;
+    }
+    // The skinning matrix maps the joint's bind-pose origin to its posed origin.
+    for (int j = 0; j < skeleton.NumJoints(); ++j) {
+      const Eigen::Vector4f origin_bind(bind[j].translation().x(), bind[j].translation().y(),
+                                        bind[j].translation().z(), 1.0f);
+      const Eigen::Vector3f posed = (scratch.world_from_bind[j] * origin_bind).head<3>();
+      EXPECT_LT((posed.cast<double>() - scratch.world_from_joint[j].translation()).norm(), 1e-5);
+    }
+  }
+}
+
+TEST(Skinning, EqualsNaiveDoubleReferenceOnRandomPoses) {
+  const Skeleton skeleton = MakeSampleHumanoid();
+  ProceduralBodyOptions coarse;
+  coarse.voxel_size_m = 0.03;
+  for (const BodyModel& body : {MakeProceduralBody(skeleton, coarse), RandomWeightBody(skeleton, 2),
+                                MakeCylinderBody(skeleton)}) {
+    const SkinningModel model(body);
+    SkinningScratch scratch;
+    RandomStream random(7);
+    for (int trial = 0; trial < 20; ++trial) {
+      const Eigen::VectorXd frame = RandomFrame(skeleton, &random);
+      PoseSkin(model, frame, &scratch);
+      ASSERT_LT(MaxDistance(scratch.vertices, NaiveSkin(body, frame)), 1e-5) << body.name;
+    }
+  }
+}
+
+TEST(Skinning, RandomWeightBodyUsesSeveralInfluenceGroups) {
+  const SkinningModel model(RandomWeightBody(MakeSampleHumanoid(), 3));
+  ASSERT_EQ(model.groups().size(), 7u);
+  int total = 0;
+  for (std::size_t g = 0; g < model.groups().size(); ++g) {
+    // Duplicate joints in a row are merged by nothing: K counts entries, 1..7 in order.
+    EXPECT_EQ(model.groups()[g].num_influences, static_cast<int>(g) + 1);
+    total += model.groups()[g].NumVertices();
+  }
+  EXPECT_EQ(total, model.NumVertices());
+}
+
+TEST(Skinning, PoseSkinAllocatesNothingAfterWarmUp) {
+  const Skeleton skeleton = MakeSampleHumanoid();
+  const BodyModel body = RandomWeightBody(skeleton, 4);
+  const SkinningModel model(body);
+  SkinningScratch scratch;  // sized by the first call
+  RandomStream random(9);
+  std::vector<Eigen::VectorXd> frames;
+  for (int i = 0; i < 8; ++i) frames.push_back(RandomFrame(skeleton, &random));
+  PoseSkin(model, frames[0], &scratch);
+  ComputeSkinNormals(model, &scratch);
+  // Sanity: the counter does see allocations.
+  const long before_probe = g_allocations.load();
+  { std::vector<int> probe(100); (void)probe; }
+#ifdef MARKERLESS_COUNT_MALLOC
+  { JointTransforms probe(3); (void)probe; }
+  EXPECT_GE(g_allocations.load() - before_probe, 2);
+#else
+  EXPECT_GE(g_allocations.load() - before_probe, 1);
+#endif
+  const long before = g_allocations.load();
+  for (const Eigen::VectorXd& frame : frames) {
+    PoseSkin(model, frame, &scratch);
+    ComputeSkinNormals(model, &scratch);
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+}
+
+TEST(Skinning, SharedModelFromTwoThreadsMatchesSingleThreaded) {
+  const Skeleton skeleton = MakeSampleHumanoid();
+  const BodyModel body = MakeProceduralBody(skeleton);
+  const SkinningModel model(body);
+  RandomStream random(13);
+  std::vector<Eigen::VectorXd> frames;
+  for (int i = 0; i < 40; ++i) frames.push_back(RandomFrame(skeleton, &random));
+  std::vector<std::vector<Eigen::Vector3f>> expected(frames.size());
+  {
+    SkinningScratch scratch;
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      PoseSkin(model, frames[i], &scratch);
+      expected[i] = scratch.vertices;
+    }
+  }
+  std::vector<std::vector<Eigen::Vector3f>> got(frames.size());
+  auto work = [&](std::size_t first) {
+    SkinningScratch scratch(model);
+    for (int repeat = 0; repeat < 3; ++repeat)
+      for (std::size_t i = first; i < frames.size(); i += 2) {
+        PoseSkin(model, frames[i], &scratch);
+        got[i] = scratch.vertices;
+      }
+  };
+  std::thread a(work, 0), b(work, 1);
+  a.join();
+  b.join();
+  for (std::size_t i = 0; i < frames.size(); ++i) EXPECT_EQ(got[i], expected[i]) << i;
+}
+
+TEST(Skinning, NormalsAreOutwardAndRotateWithRigidParts) {
+  const Skeleton skeleton = MakeSampleHumanoid();
+  CylinderBodyOptions options;
+  options.caps = false;  // side vertices only: normals point away from the bone axis
+  const BodyModel body = MakeCylinderBody(skeleton, options);
+  const std::vector<BoneSegment> bones = MakeBoneSegments(skeleton);
+  const SkinningModel model(body);
+  SkinningScratch scratch(model);
+  RandomStream random(17);
+  JointTransforms bind;
+  ComputeJointTransforms(skeleton, body.bind_frame, &bind);
+  for (int trial = 0; trial < 5; ++trial) {
+    const Eigen::VectorXd frame = trial == 0 ? body.bind_frame : RandomFrame(skeleton, &random);
+    PoseSkin(model, frame, &scratch);
+    ComputeSkinNormals(model, &scratch);
+    ASSERT_EQ(scratch.normals.size(), scratch.vertices.size());
+    for (int v = 0; v < body.skin.NumVertices(); ++v)
+      ASSERT_NEAR(scratch.normals[v].norm(), 1.0f, 1e-4f) << v;
+  }
+  // At bind: every side vertex's normal points away from the axis of the nearest bone of its
+  // joint (positive radial component).
+  PoseSkin(model, body.bind_frame, &scratch);
+  ComputeSkinNormals(model, &scratch);
+  const std::vector<Eigen::Vector3f> bind_normals = scratch.normals;
+  for (int v = 0; v < body.skin.NumVertices(); ++v) {
+    const int joint = body.skin.weights.joints[body.skin.weights.offsets[v]];
+    const Eigen::Vector3d p = body.skin.vertices[v].cast<double>();
+    double best = std::numeric_limits<double>::infinity();
+    Eigen::Vector3d radial = Eigen::Vector3d::Zero();
+    for (const BoneSegment& bone : bones) {
+      if (bone.joint != joint) continue;
+      const Eigen::Vector3d axis = bone.end - bone.start;
+      const double t = std::clamp((p - bone.start).dot(axis) / axis.squaredNorm(), 0.0, 1.0);
+      const Eigen::Vector3d closest = bone.start + t * axis;
+      if ((p - closest).norm() < best) {
+        best = (p - closest).norm();
+        radial = p - closest;
+      }
+    }
+    EXPECT_GT(bind_normals[v].cast<double>().dot(radial.normalized()), 0.5) << v;
+  }
+  // Posed normals of a rigid part are its bind normals rotated by the joint's motion.
+  const Eigen::VectorXd frame = RandomFrame(skeleton, &random);
+  PoseSkin(model, frame, &scratch);
+  ComputeSkinNormals(model, &scratch);
+  for (int v = 0; v < body.skin.NumVertices(); ++v) {
+    const int joint = body.skin.weights.joints[body.skin.weights.offsets[v]];
+    const Eigen::Matrix3d rotation =
+        scratch.world_from_joint[joint].linear() * bind[joint].linear().transpose();
+    EXPECT_LT((scratch.normals[v].cast<double>() - rotation * bind_normals[v].cast<double>()).norm(),
+              1e-4)
+        << v;
+  }
+}
+
+TEST(Skinning, RejectsBadInput) {
+  const Skeleton skeleton = MakeSampleHumanoid();
+  BodyModel body = MakeCylinderBody(skeleton);
+  const SkinningModel model(body);
+  SkinningScratch scratch;
+  EXPECT_THROW(PoseSkin(model, Eigen::VectorXd::Zero(3), &scratch), InvalidInputError);
+  EXPECT_THROW(ComputeSkinNormals(model, &scratch), InvalidInputError);  // nothing posed yet
+  BodyModel missing_weights = body;
+  missing_weights.skin.weights = SkinWeights();
+  EXPECT_THROW(SkinningModel{missing_weights}, InvalidInputError);
+  BodyModel bad_bind = body;
+  bad_bind.bind_frame = Eigen::VectorXd::Zero(2);
+  EXPECT_THROW(SkinningModel{bad_bind}, InvalidInputError);
+}
+
+}  // namespace
+}  // namespace markerless

@@ -1,0 +1,166 @@
+// The tracking layout and the frame -> state fit on real CMU motion capture (ASF/AMC and BVH) and
+// on the MakeHuman cmu_mb rig.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "markerless/body/joint_map.h"
+#include "markerless/body/kinematics.h"
+#include "markerless/body/tracking_layout.h"
+#include "markerless/io/asf_amc.h"
+#include "markerless/io/bvh.h"
+#include "markerless/io/makehuman.h"
+#include "markerless/util/testing.h"
+
+namespace markerless {
+namespace {
+
+std::vector<std::string> DofNames(const DofLayout& layout) {
+  std::vector<std::string> names;
+  for (const StateDof& dof : layout.dofs) names.push_back(dof.name);
+  return names;
+}
+
+struct FitStats {
+  double mean_mm = 0.0;  // mean over frames of the frame's mean 15-joint error
+  double max_mm = 0.0;   // max over frames of the frame's mean 15-joint error
+  double worst_joint_mm = 0.0;  // max over frames and joints
+};
+
+// Converts every frame to the state and back; the errors of the refined fit (and of the plain
+// copy) against the frame's own evaluation joints.
+void MeasureFit(const Skeleton& skeleton, const Motion& motion, const std::string& label,
+                const TrackingLayoutOptions& options, FitStats* copied, FitStats* refined) {
+  const DofLayout layout = MakeTrackingLayout(skeleton, options);
+  ASSERT_EQ(layout.Size(), options.spine ? 28 : 25);
+  const EvalJointSet eval = MakeEvalJointSet(skeleton);
+  ASSERT_GT(motion.NumFrames(), 100);
+  int refined_worse = 0;
+  for (int f = 0; f < motion.NumFrames(); ++f) {
+    const Eigen::VectorXd frame = motion.Frame(f);
+    StateFitSummary plain, fit;
+    FitStateToFrame(skeleton, layout, eval, frame, {.refine = false}, &plain);
+    const Eigen::VectorXd state = FitStateToFrame(skeleton, layout, eval, frame, {}, &fit);
+    EXPECT_NO_THROW(layout.CheckState(state)) << label << " frame " << f;
+    if (fit.final_rms_error_m > plain.final_rms_error_m + 1e-12) ++refined_worse;
+    copied->mean_mm += plain.final_mean_error_m * 1e3;
+    copied->max_mm = std::max(copied->max_mm, plain.final_mean_error_m * 1e3);
+    copied->worst_joint_mm = std::max(copied->worst_joint_mm, plain.final_max_error_m * 1e3);
+    refined->mean_mm += fit.final_mean_error_m * 1e3;
+    refined->max_mm = std::max(refined->max_mm, fit.final_mean_error_m * 1e3);
+    refined->worst_joint_mm = std::max(refined->worst_joint_mm, fit.final_max_error_m * 1e3);
+  }
+  copied->mean_mm /= motion.NumFrames();
+  refined->mean_mm /= motion.NumFrames();
+  EXPECT_EQ(refined_worse, 0) << label << ": the refined fit is never worse than the copy";
+  std::printf(
+      "%-22s %4d frames  copy: mean %6.2f mm, max %6.2f mm (worst joint %6.1f)   "
+      "refined: mean %5.2f mm, max %5.2f mm (worst joint %5.1f)\n",
+      label.c_str(), motion.NumFrames(), copied->mean_mm, copied->max_mm, copied->worst_joint_mm,
+      refined->mean_mm, refined->max_mm, refined->worst_joint_mm);
+}
+
+TEST(TrackingLayoutCmu, AsfAmcFramesConvertToTheStateAndBack) {
+  MARKERLESS_REQUIRE_SHARED_DATA();
+  struct Case {
+    const char* asf;
+    const char* amc;
+  };
+  const Case cases[] = {{"cmu_asf_amc/07-walk.asf", "cmu_asf_amc/07_05-walk.amc"},
+                        {"cmu_asf_amc/16.asf", "cmu_asf_amc/16_24.amc"},
+                        {"cmu_asf_amc/16.asf", "cmu_asf_amc/16_25.amc"}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.amc);
+    const AsfData asf = ReadAsf(testing::SharedDataFile(c.asf));
+    ASSERT_EQ(DetectJointNaming(asf.skeleton), JointNaming::kCmuAsf);
+    EXPECT_THAT(DofNames(MakeTrackingLayout(asf.skeleton)),
+                ::testing::ElementsAre(
+                    "root.Tx", "root.Ty", "root.Tz", "root.Rx", "root.Ry", "root.Rz",
+                    "lowerneck.Rx", "lowerneck.Ry", "lowerneck.Rz", "lhumerus.Rx", "lhumerus.Ry",
+                    "lhumerus.Rz", "lradius.Rx", "rhumerus.Rx", "rhumerus.Ry", "rhumerus.Rz",
+                    "rradius.Rx", "lfemur.Rx", "lfemur.Ry", "lfemur.Rz", "ltibia.Rx",
+                    "rfemur.Rx", "rfemur.Ry", "rfemur.Rz", "rtibia.Rx"));
+    const Motion motion = ReadAmc(testing::SharedDataFile(c.amc), asf);
+    const std::string name = c.amc + std::string("cmu_asf_amc/").size();
+    // The 25 DOF hold the torso rigid from pelvis to neck (the AMC bends three spine joints and
+    // the clavicles) and keep the ASF limits, which the AMC exceeds (lhumerus rz by up to 13
+    // degrees, lfemur rx by 8): measured refined means 8.4, 6.7, 5.9 mm (copy: 28-31 mm).
+    FitStats copied, refined;
+    MeasureFit(asf.skeleton, motion, name, {}, &copied, &refined);
+    EXPECT_LT(refined.mean_mm, 12.0);
+    EXPECT_LT(refined.max_mm, 30.0);
+    EXPECT_LT(refined.mean_mm, 0.4 * copied.mean_mm);
+    // Freeing the mid-spine joint: measured refined means 3.0, 2.4, 2.3 mm.
+    FitStats spine_copied, spine_refined;
+    MeasureFit(asf.skeleton, motion, name + " +spine", {.spine = true}, &spine_copied,
+               &spine_refined);
+    EXPECT_LT(spine_refined.mean_mm, 5.0);
+    EXPECT_LT(spine_refined.mean_mm, 0.7 * refined.mean_mm);
+  }
+}
+
+TEST(TrackingLayoutCmu, BvhFramesConvertToTheStateAndBack) {
+  MARKERLESS_REQUIRE_SHARED_DATA();
+  for (const char* file : {"cmu_bvh/131_01.bvh", "cmu_bvh/131_03.bvh"}) {
+    SCOPED_TRACE(file);
+    const BvhData bvh = ReadBvh(testing::SharedDataFile(file));
+    ASSERT_EQ(DetectJointNaming(bvh.skeleton), JointNaming::kCmuBvh);
+    EXPECT_EQ(CanonicalJointName(bvh.skeleton, bvh.skeleton.JointIndex("LeftShoulder")),
+              "l_shoulder");
+    const DofLayout layout = MakeTrackingLayout(bvh.skeleton);
+    std::printf("%s layout: %s\n", file, fmt::format("{}", fmt::join(DofNames(layout), " ")).c_str());
+    // Measured refined means: 8.5 (131_01) and 6.5 mm (131_03); copy: 50 and 44 mm.
+    FitStats copied, refined;
+    const std::string name = file + std::string("cmu_bvh/").size();
+    MeasureFit(bvh.skeleton, bvh.motion, name, {}, &copied, &refined);
+    EXPECT_LT(refined.mean_mm, 13.0);
+    EXPECT_LT(refined.mean_mm, 0.3 * copied.mean_mm);
+    FitStats spine_copied, spine_refined;
+    MeasureFit(bvh.skeleton, bvh.motion, name + " +spine", {.spine = true}, &spine_copied,
+               &spine_refined);
+    EXPECT_LT(spine_refined.mean_mm, refined.mean_mm);
+  }
+}
+
+TEST(TrackingLayoutCmu, MakeHumanRigHasTheLayout) {
+  MARKERLESS_REQUIRE_SHARED_DATA();
+  MakeHumanBodyOptions options;
+  options.data_dir = testing::SharedDataFile("makehuman");
+  options.rig = "cmu_mb";
+  options.proxy = "proxy741";
+  const BodyModel body = LoadMakeHumanBody(options);
+  const Skeleton& skeleton = body.skeleton;
+  ASSERT_EQ(DetectJointNaming(skeleton), JointNaming::kMakeHumanCmu);
+  EXPECT_EQ(CanonicalJointName(skeleton, skeleton.JointIndex("LeftShoulder")),
+            "l_sternoclavicular");
+  EXPECT_EQ(FindJointByCanonicalName(skeleton, "l_shoulder"), skeleton.JointIndex("LeftArm"));
+  const DofLayout layout = MakeTrackingLayout(skeleton);
+  EXPECT_EQ(layout.Size(), 25);
+  std::printf("makehuman cmu_mb layout: %s\n",
+              fmt::format("{}", fmt::join(DofNames(layout), " ")).c_str());
+  // Every non-root DOF gets finite (default) limits, the hinges one channel each.
+  for (const StateDof& dof : layout.dofs) {
+    if (skeleton.joint(dof.joint).parent >= 0) {
+      EXPECT_TRUE(dof.limits.IsBounded()) << dof.name;
+    }
+  }
+  // A-pose: the eval joints are where a body's are (head above thorax above pelvis, left = +X).
+  JointTransforms transforms;
+  ComputeJointTransforms(skeleton, skeleton.RestFrame(), &transforms);
+  const auto points = EvalJointPositions(MakeEvalJointSet(skeleton), transforms);
+  auto at = [&](EvalJoint joint) { return points[static_cast<int>(joint)]; };
+  EXPECT_GT(at(EvalJoint::kHead).y(), at(EvalJoint::kThorax).y());
+  EXPECT_GT(at(EvalJoint::kThorax).y(), at(EvalJoint::kPelvis).y() + 0.3);
+  EXPECT_GT(at(EvalJoint::kLeftShoulder).x(), 0.1);
+  EXPECT_GT(at(EvalJoint::kLeftShoulder).y(), at(EvalJoint::kLeftElbow).y());
+  EXPECT_GT(at(EvalJoint::kLeftKnee).y(), at(EvalJoint::kLeftAnkle).y() + 0.3);
+}
+
+}  // namespace
+}  // namespace markerless

@@ -1,0 +1,192 @@
+#include "markerless/exe/body_commands.h"
+
+#include <algorithm>
+#include <numbers>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "markerless/body/body_builders.h"
+#include "markerless/body/kinematics.h"
+#include "markerless/body/skinning.h"
+#include "markerless/body/tracking_layout.h"
+#include "markerless/camera/camera.h"
+#include "markerless/image/image_io.h"
+#include "markerless/io/asf_amc.h"
+#include "markerless/io/body_file.h"
+#include "markerless/io/bvh.h"
+#include "markerless/io/mesh_io.h"
+#include "markerless/io/motion_io.h"
+#include "markerless/render/mesh_painter.h"
+#include "markerless/util/error.h"
+#include "markerless/util/file_util.h"
+
+namespace markerless {
+
+namespace {
+
+nlohmann::json SkeletonSummary(const Skeleton& skeleton) {
+  nlohmann::json json;
+  json["joints"] = skeleton.NumJoints();
+  json["channels"] = skeleton.NumChannels();
+  json["height_m"] = SkeletonHeight(skeleton);
+  return json;
+}
+
+int MaxInfluences(const SkinWeights& weights) {
+  int most = 0;
+  for (int v = 0; v < weights.NumVertices(); ++v)
+    most = std::max(most, weights.offsets[v + 1] - weights.offsets[v]);
+  return most;
+}
+
+nlohmann::json BodySummary(const BodyModel& body) {
+  nlohmann::json json = SkeletonSummary(body.skeleton);
+  json["name"] = body.name;
+  json["dof"] = body.layout.Size();
+  json["vertices"] = body.skin.NumVertices();
+  json["triangles"] = body.skin.NumTriangles();
+  json["max_influences"] = MaxInfluences(body.skin.weights);
+  return json;
+}
+
+}  // namespace
+
+BodyModel BuildBodyImpl(const BodyCommandOptions& options) {
+  MARKERLESS_CHECK(!options.output.empty(), "no output file given");
+  const std::string extension = LowerExtension(options.output);
+  MARKERLESS_CHECK(extension == ".glb" || extension == ".gltf",
+                   "the body file '{}' must end in .glb or .gltf", options.output.string());
+  const Skeleton skeleton = LoadSkeletonSpec(options.skeleton, options.source);
+  BodyModel body = BuildBody(skeleton, options.skin, options.source);
+  SaveBody(options.output, body);
+  return body;
+}
+
+nlohmann::json SummariseFile(const std::filesystem::path& path,
+                             const std::filesystem::path& skeleton_for_amc) {
+  const std::string extension = LowerExtension(path);
+  nlohmann::json json;
+  if (extension == ".asf") {
+    const AsfData asf = ReadAsf(path);
+    json = SkeletonSummary(asf.skeleton);
+    json["kind"] = "ASF skeleton";
+    json["name"] = asf.name;
+    json["length_scale"] = asf.units.length_scale;
+    json["angles"] = asf.units.degrees ? "degrees" : "radians";
+    json["dof"] = MakeTrackingLayout(asf.skeleton).Size();
+  } else if (extension == ".amc") {
+    MARKERLESS_CHECK(!skeleton_for_amc.empty(), "{}: an AMC motion needs its ASF skeleton (--skeleton)",
+                     path.string());
+    const AsfData asf = ReadAsf(skeleton_for_amc);
+    const Motion motion = ReadAmc(path, asf);
+    json = SkeletonSummary(asf.skeleton);
+    json["kind"] = "AMC motion";
+    json["frames"] = motion.NumFrames();
+    json["frame_rate_hz"] = 1.0 / motion.frame_time;
+    json["duration_s"] = motion.NumFrames() * motion.frame_time;
+    json["dof"] = MakeTrackingLayout(asf.skeleton).Size();
+  } else if (extension == ".bvh") {
+    const BvhData bvh = ReadBvh(path);
+    json = SkeletonSummary(bvh.skeleton);
+    json["kind"] = "BVH motion";
+    json["frames"] = bvh.motion.NumFrames();
+    json["frame_rate_hz"] = 1.0 / bvh.motion.frame_time;
+    json["duration_s"] = bvh.motion.NumFrames() * bvh.motion.frame_time;
+    json["metres_per_unit"] = bvh.metres_per_unit;
+    json["dof"] = MakeTrackingLayout(bvh.skeleton).Size();
+  } else if (extension == ".glb" || extension == ".gltf") {
+    json = BodySummary(LoadBody(path));
+    json["kind"] = "body model (glTF)";
+  } else if (extension == ".obj" || extension == ".fbx" || extension == ".dae") {
+    const BodyModel mesh = ImportMesh(path);
+    json["kind"] = "mesh";
+    json["vertices"] = mesh.skin.NumVertices();
+    json["triangles"] = mesh.skin.NumTriangles();
+    json["bones"] = mesh.skeleton.NumJoints();
+    json["weighted"] = !mesh.skin.weights.joints.empty();
+  } else {
+    MARKERLESS_THROW(InvalidInputError,
+                     "{}: unsupported file type '{}' (known: .asf .amc .bvh .glb .gltf .obj .fbx .dae)",
+                     path.string(), extension);
+  }
+  json["file"] = path.string();
+  return json;
+}
+
+std::string FormatSummary(const nlohmann::json& summary) {
+  std::string text;
+  for (const auto& [key, value] : summary.items()) {
+    const std::string shown = value.is_string() ? value.get<std::string>() : value.dump();
+    text += fmt::format("{:>16}: {}\n", key, shown);
+  }
+  return text;
+}
+
+PoseResult PoseImpl(const PoseCommandOptions& options) {
+  MARKERLESS_CHECK(!options.output_prefix.empty(), "no output prefix given");
+  MARKERLESS_CHECK(options.width > 0 && options.height > 0 && options.width <= 8192 &&
+                       options.height <= 8192,
+                   "image size {}x{} is not in 1..8192", options.width, options.height);
+  // The motion (if any) decides the skeleton of built-in bodies.
+  std::optional<SkeletonMotion> motion;
+  if (!options.motion.empty()) motion = ReadMotionFiles(options.motion);
+  BodyModel body;
+  if (IsBuiltInSkinSpec(options.body)) {
+    const Skeleton skeleton = motion ? motion->skeleton
+                              : LoadSkeletonSpec(options.skeleton.empty() ? "humanoid"
+                                                                          : options.skeleton,
+                                                 options.source);
+    body = BuildBody(skeleton, options.body, options.source);
+  } else {
+    body = LoadBody(options.body);
+  }
+  Eigen::VectorXd frame = body.bind_frame;
+  if (motion) {
+    CheckSameSkeleton(body.skeleton, motion->skeleton);
+    MARKERLESS_CHECK(options.frame >= 0 && options.frame < motion->motion.NumFrames(),
+                     "frame {} is outside the motion's {} frames (0-based)", options.frame,
+                     motion->motion.NumFrames());
+    frame = motion->motion.Frame(options.frame);
+  }
+  const SkinningModel model(body);
+  SkinningScratch scratch(model);
+  PoseSkin(model, frame, &scratch);
+
+  PaintOptions paint;
+  paint.width = options.width;
+  paint.height = options.height;
+  paint.draw_skeleton = options.draw_skeleton;
+  const std::vector<WorldSegment> bones = SkeletonBones(body.skeleton, scratch.world_from_joint);
+  RgbImage picture;
+  if (options.view == "camera") {
+    // A 50-degree camera 3.5 m in front of the body's centre, at chest height.
+    Eigen::Vector3d low = Eigen::Vector3d::Constant(1e30), high = -low;
+    for (const Eigen::Vector3f& v : scratch.vertices) {
+      low = low.cwiseMin(v.cast<double>());
+      high = high.cwiseMax(v.cast<double>());
+    }
+    const Eigen::Vector3d centre = 0.5 * (low + high);
+    const Camera camera = MakeLookAtCamera("front", options.width, options.height,
+                                           50.0 * std::numbers::pi / 180.0,
+                                           centre + Eigen::Vector3d(0.0, 0.3, 3.5), centre,
+                                           Eigen::Vector3d::UnitY());
+    picture = PaintMesh(camera, scratch.vertices, model.triangles(), paint, bones);
+  } else {
+    MARKERLESS_CHECK(options.view == "front" || options.view == "side" || options.view == "top",
+                     "view '{}' is not front, side, top or camera", options.view);
+    picture = PaintMeshOrthographic(scratch.vertices, model.triangles(), options.view, paint, bones);
+  }
+  PoseResult result;
+  result.num_vertices = model.NumVertices();
+  result.num_triangles = static_cast<int>(model.triangles().size());
+  result.obj_path = options.output_prefix;
+  result.obj_path += ".obj";
+  result.png_path = options.output_prefix;
+  result.png_path += ".png";
+  WriteObj(result.obj_path, scratch.vertices, model.triangles());
+  WritePng(result.png_path, picture);
+  return result;
+}
+
+}  // namespace markerless

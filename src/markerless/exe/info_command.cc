@@ -1,0 +1,33 @@
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+
+#include "markerless/exe/body_commands.h"
+#include "markerless/exe/commands.h"
+
+namespace markerless {
+
+int RunInfo(int argc, char** argv) {
+  CLI::App app(
+      "Print a summary of a skeleton, motion, mesh or body file: joints, channels, tracking DOF, "
+      "frames, vertices, triangles. Supported: .asf, .amc (with --skeleton), .bvh, .glb/.gltf, "
+      ".obj, .fbx, .dae.",
+      "markerless info");
+  std::filesystem::path file, skeleton;
+  bool json = false;
+  app.add_option("file", file, "The file to summarise")->required();
+  app.add_option("--skeleton", skeleton, "The ASF skeleton of an AMC motion");
+  app.add_flag("--json", json, "Print one JSON object instead of text");
+  CLI11_PARSE(app, argc, argv);
+
+  const nlohmann::json summary = SummariseFile(file, skeleton);
+  if (json) {
+    std::printf("%s\n", summary.dump(2).c_str());
+  } else {
+    std::printf("%s", FormatSummary(summary).c_str());
+  }
+  return 0;
+}
+
+}  // namespace markerless
