@@ -17,20 +17,6 @@
 namespace markerless {
 namespace {
 
-Eigen::VectorXd RandomFrame(const Skeleton& skeleton, RandomStream* random) {
-  Eigen::VectorXd frame(skeleton.NumChannels());
-  for (int j = 0; j < skeleton.NumJoints(); ++j) {
-    const Joint& joint = skeleton.joint(j);
-    for (std::size_t c = 0; c < joint.channels.size(); ++c) {
-      const ChannelLimits& limits = joint.limits[c];
-      const double lower = std::isfinite(limits.lower) ? limits.lower : -1.0;
-      const double upper = std::isfinite(limits.upper) ? limits.upper : 1.0;
-      frame[skeleton.ChannelOffset(j) + c] = random->Uniform(lower, upper);
-    }
-  }
-  return frame;
-}
-
 // Counts of each directed edge (a -> b) of the triangles.
 std::map<std::pair<int, int>, int> DirectedEdges(const SkinMesh& mesh) {
   std::map<std::pair<int, int>, int> edges;
@@ -295,7 +281,7 @@ TEST_F(ProceduralBodyTest, RandomInLimitPosesStretchEdgesLittle) {
   const SkinMesh& mesh = body_->skin;
   std::vector<double> ratios;
   for (int trial = 0; trial < 30; ++trial) {
-    PoseSkin(model, RandomFrame(*skeleton_, &random), &scratch);
+    PoseSkin(model, RandomFrameWithinLimits(*skeleton_, &random), &scratch);
     for (const Eigen::Vector3i& t : mesh.triangles)
       for (int e = 0; e < 3; ++e) {
         const int a = t[e], b = t[(e + 1) % 3];
@@ -326,7 +312,7 @@ TEST(ProceduralBody, SingleInfluenceTearsMoreThanBlendedWeights) {
     RandomStream random(8);
     double worst = 0.0;
     for (int trial = 0; trial < 10; ++trial) {
-      PoseSkin(model, RandomFrame(skeleton, &random), &scratch);
+      PoseSkin(model, RandomFrameWithinLimits(skeleton, &random), &scratch);
       for (const Eigen::Vector3i& t : body.skin.triangles)
         for (int e = 0; e < 3; ++e) {
           const int a = t[e], b = t[(e + 1) % 3];

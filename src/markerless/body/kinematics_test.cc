@@ -9,21 +9,6 @@
 namespace markerless {
 namespace {
 
-// Random values inside each channel's limits (translations within +-1 m).
-Eigen::VectorXd RandomFrame(const Skeleton& skeleton, RandomStream* random) {
-  Eigen::VectorXd frame(skeleton.NumChannels());
-  for (int j = 0; j < skeleton.NumJoints(); ++j) {
-    const Joint& joint = skeleton.joint(j);
-    for (std::size_t c = 0; c < joint.channels.size(); ++c) {
-      const ChannelLimits& limits = joint.limits[c];
-      const double lower = std::isfinite(limits.lower) ? limits.lower : -1.0;
-      const double upper = std::isfinite(limits.upper) ? limits.upper : 1.0;
-      frame[skeleton.ChannelOffset(j) + c] = random->Uniform(lower, upper);
-    }
-  }
-  return frame;
-}
-
 // The 4x4 matrix of one joint built from scratch: T(offset + t) * rest * Ra * Rb * Rc.
 Eigen::Matrix4d NaiveLocalMatrix(const Joint& joint, const double* values) {
   Eigen::Matrix4d translation = Eigen::Matrix4d::Identity();
@@ -56,7 +41,7 @@ TEST(ForwardKinematics, EqualsNaiveProductOfBoneMatrices) {
   RandomStream random(3);
   JointTransforms transforms;
   for (int trial = 0; trial < 50; ++trial) {
-    const Eigen::VectorXd frame = RandomFrame(skeleton, &random);
+    const Eigen::VectorXd frame = RandomFrameWithinLimits(skeleton, &random);
     ComputeJointTransforms(skeleton, frame, &transforms);
     for (int j = 0; j < skeleton.NumJoints(); ++j) {
       // Walk up the chain and multiply the local matrices from the root down.
@@ -64,8 +49,8 @@ TEST(ForwardKinematics, EqualsNaiveProductOfBoneMatrices) {
       for (int k = j; k >= 0; k = skeleton.joint(k).parent) chain.push_back(k);
       Eigen::Matrix4d world = Eigen::Matrix4d::Identity();
       for (auto it = chain.rbegin(); it != chain.rend(); ++it)
-        world = world * NaiveLocalMatrix(skeleton.joint(*it),
-                                         frame.data() + skeleton.ChannelOffset(*it));
+        world = world *
+                NaiveLocalMatrix(skeleton.joint(*it), frame.data() + skeleton.ChannelOffset(*it));
       ASSERT_TRUE(transforms[j].matrix().isApprox(world, 1e-12)) << skeleton.joint(j).name;
     }
   }
@@ -120,6 +105,34 @@ TEST(Skeleton, RejectsBadStructureAndFrames) {
   frame << std::nan("");
   EXPECT_THROW(skeleton.CheckFrame(frame), InvalidInputError);
   EXPECT_THROW(skeleton.CheckFrame(Eigen::VectorXd(3)), InvalidInputError);
+}
+
+}  // namespace
+}  // namespace markerless
+
+namespace markerless {
+namespace {
+
+TEST(MaxJointPositionDifference, ZeroForItselfAndSeesAMovedJointOrEndSite) {
+  const Skeleton skeleton = MakeSampleHumanoid();
+  RandomStream random(4);
+  Motion motion;
+  motion.frames.resize(3, skeleton.NumChannels());
+  for (int f = 0; f < 3; ++f)
+    motion.frames.row(f) = RandomFrameWithinLimits(skeleton, &random).transpose();
+  EXPECT_EQ(MaxJointPositionDifference(skeleton, motion, skeleton, motion), 0.0);
+  Skeleton moved;
+  for (Joint joint : skeleton.joints()) {
+    if (joint.name == "lhand") *joint.end_site += Eigen::Vector3d(0, 0.01, 0);
+    moved.AddJoint(joint);
+  }
+  EXPECT_NEAR(MaxJointPositionDifference(skeleton, motion, moved, motion), 0.01, 1e-12);
+  Skeleton renamed;
+  for (Joint joint : skeleton.joints()) {
+    if (joint.name == "head") joint.name = "skull";
+    renamed.AddJoint(joint);
+  }
+  EXPECT_THROW(MaxJointPositionDifference(skeleton, motion, renamed, motion), InvalidInputError);
 }
 
 }  // namespace

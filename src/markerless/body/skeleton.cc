@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "markerless/util/error.h"
+#include "markerless/util/random.h"
 
 namespace markerless {
 
@@ -107,10 +108,10 @@ Eigen::Matrix3d JointMotionRotation(const Joint& joint, const double* values) {
   }
   if (!has_rotation) return Eigen::Matrix3d::Identity();
   const auto& axes = joint.rotation_order.axes;
-  return RotationFromEuler({angle_about[static_cast<int>(axes[0])],
-                            angle_about[static_cast<int>(axes[1])],
-                            angle_about[static_cast<int>(axes[2])]},
-                           joint.rotation_order);
+  return RotationFromEuler(
+      {angle_about[static_cast<int>(axes[0])], angle_about[static_cast<int>(axes[1])],
+       angle_about[static_cast<int>(axes[2])]},
+      joint.rotation_order);
 }
 
 Eigen::Isometry3d ParentFromJoint(const Joint& joint, const double* values) {
@@ -122,6 +123,21 @@ Eigen::Isometry3d ParentFromJoint(const Joint& joint, const double* values) {
   transform.linear() = joint.parent_from_joint_rest * JointMotionRotation(joint, values);
   transform.translation() = translation;
   return transform;
+}
+
+Eigen::VectorXd RandomFrameWithinLimits(const Skeleton& skeleton, RandomStream* random,
+                                        double unbounded_range) {
+  Eigen::VectorXd frame(skeleton.NumChannels());
+  for (int j = 0; j < skeleton.NumJoints(); ++j) {
+    const Joint& joint = skeleton.joint(j);
+    for (std::size_t c = 0; c < joint.channels.size(); ++c) {
+      const ChannelLimits& limits = joint.limits[c];
+      const double lower = std::isfinite(limits.lower) ? limits.lower : -unbounded_range;
+      const double upper = std::isfinite(limits.upper) ? limits.upper : unbounded_range;
+      frame[skeleton.ChannelOffset(j) + c] = random->Uniform(lower, upper);
+    }
+  }
+  return frame;
 }
 
 }  // namespace markerless

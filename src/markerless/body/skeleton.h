@@ -43,8 +43,10 @@ const char* DofTypeName(DofType type);
 struct ChannelLimits {
   double lower = -std::numeric_limits<double>::infinity();
   double upper = std::numeric_limits<double>::infinity();
-  bool IsBounded() const { return lower > -std::numeric_limits<double>::infinity() ||
-                                  upper < std::numeric_limits<double>::infinity(); }
+  bool IsBounded() const {
+    return lower > -std::numeric_limits<double>::infinity() ||
+           upper < std::numeric_limits<double>::infinity();
+  }
   bool operator==(const ChannelLimits&) const = default;
 };
 
@@ -53,8 +55,8 @@ struct Joint {
   int parent = -1;  // index of the parent joint; -1 for the root
   Eigen::Vector3d offset_in_parent = Eigen::Vector3d::Zero();  // [m], in the parent frame
   Eigen::Matrix3d parent_from_joint_rest = Eigen::Matrix3d::Identity();
-  std::vector<DofType> channels;       // animated channels, in file order
-  std::vector<ChannelLimits> limits;   // one per channel (unbounded by default)
+  std::vector<DofType> channels;      // animated channels, in file order
+  std::vector<ChannelLimits> limits;  // one per channel (unbounded by default)
   EulerOrder rotation_order = EulerOrder::ZYX();
   std::optional<Eigen::Vector3d> end_site;  // tip of a leaf bone in this joint's frame [m]
 };
@@ -112,6 +114,13 @@ struct Motion {
   int NumFrames() const { return static_cast<int>(frames.rows()); }
   Eigen::VectorXd Frame(int index) const { return frames.row(index).transpose(); }
 };
+
+class RandomStream;
+
+// A frame with every channel drawn uniformly within its limits; unbounded sides are replaced by
+// +-unbounded_range (radians or metres). For tests, benchmarks and particle initialisation.
+Eigen::VectorXd RandomFrameWithinLimits(const Skeleton& skeleton, RandomStream* random,
+                                        double unbounded_range = 1.0);
 
 // The rotation R(q) of a joint's channels (see the file comment); `values` points at the joint's
 // channels in a frame.

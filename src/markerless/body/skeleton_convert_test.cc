@@ -82,34 +82,6 @@ Motion RandomMotion(const Skeleton& skeleton, int num_frames, RandomStream* rand
   return motion;
 }
 
-// Largest distance between same-named joints (origins and end sites) over all frames, and checks
-// that every joint of `a` exists in `b`.
-double MaxPositionDifference(const Skeleton& a, const Motion& motion_a, const Skeleton& b,
-                             const Motion& motion_b) {
-  EXPECT_EQ(motion_a.NumFrames(), motion_b.NumFrames());
-  JointTransforms ta, tb;
-  double worst = 0.0;
-  for (int f = 0; f < std::min(motion_a.NumFrames(), motion_b.NumFrames()); ++f) {
-    ComputeJointTransforms(a, motion_a.Frame(f), &ta);
-    ComputeJointTransforms(b, motion_b.Frame(f), &tb);
-    for (int j = 0; j < a.NumJoints(); ++j) {
-      const std::optional<int> k = b.FindJoint(a.joint(j).name);
-      if (!k) {
-        ADD_FAILURE() << "joint " << a.joint(j).name << " is missing";
-        return INFINITY;
-      }
-      worst = std::max(worst, (ta[j].translation() - tb[*k].translation()).norm());
-      // An end site that ToAsfCompatible moved lives on the leaf "<joint>_to_end".
-      int end_joint = *k;
-      if (a.joint(j).end_site && !b.joint(*k).end_site)
-        end_joint = b.FindJoint(a.joint(j).name + "_to_end").value_or(*k);
-      worst = std::max(worst,
-                       (EndSitePosition(a, ta, j) - EndSitePosition(b, tb, end_joint)).norm());
-    }
-  }
-  return worst;
-}
-
 TEST(ToIdentityRest, KeepsWorldPositionsAndRestoresFrames) {
   for (int trial = 0; trial < 8; ++trial) {
     RandomStream random(11, trial);
@@ -121,7 +93,7 @@ TEST(ToIdentityRest, KeepsWorldPositionsAndRestoresFrames) {
       ASSERT_EQ(s.NumJoints(), skeleton.NumJoints());
       EXPECT_TRUE(HasIdentityRest(s));
       EXPECT_EQ(converted.motion.frame_time, motion.frame_time);
-      EXPECT_LT(MaxPositionDifference(skeleton, motion, s, converted.motion), 1e-12);
+      EXPECT_LT(MaxJointPositionDifference(skeleton, motion, s, converted.motion), 1e-12);
 
       // Stronger: world_from_joint'(q') = world_from_joint(q) * G_j^-1, i.e. the new frames are
       // the old ones turned back by their rest orientation.
@@ -154,7 +126,7 @@ TEST(ToIdentityRest, IdentityRestSkeletonInSameOrderIsUnchanged) {
   ASSERT_TRUE(HasIdentityRest(skeleton));
   Motion motion = RandomMotion(skeleton, 10, &random);
   const SkeletonMotion converted = ToIdentityRest(skeleton, motion, EulerOrder::ZYX());
-  EXPECT_LT(MaxPositionDifference(skeleton, motion, converted.skeleton, converted.motion), 1e-12);
+  EXPECT_LT(MaxJointPositionDifference(skeleton, motion, converted.skeleton, converted.motion), 1e-12);
   // Joints with three ZYX rotation channels keep exactly their values and limits.
   for (int j = 0; j < skeleton.NumJoints(); ++j) {
     const Joint& joint = skeleton.joint(j);
@@ -204,7 +176,7 @@ TEST(ToIdentityRest, KeepsLimitsWhereTheyStillApplyAndAddedAxesAreLocked) {
   for (const ChannelLimits& limits : s.joint(2).limits) EXPECT_FALSE(limits.IsBounded());
   EXPECT_NO_THROW(s.CheckFrame(converted.motion.Frame(0)));
   EXPECT_EQ(converted.motion.frames(0, *s.FindChannel(1, DofType::kRx)), 1.0);
-  EXPECT_LT(MaxPositionDifference(skeleton, motion, s, converted.motion), 1e-12);
+  EXPECT_LT(MaxJointPositionDifference(skeleton, motion, s, converted.motion), 1e-12);
 }
 
 TEST(ToIdentityRest, AnglesStayContinuousAcrossPi) {
@@ -232,7 +204,7 @@ TEST(ToIdentityRest, AnglesStayContinuousAcrossPi) {
     motion.frames.row(f) << 6 * kPi * t, 0.5 * std::sin(9 * t), 8 * kPi * t, 0.9 * std::cos(5 * t);
   }
   const SkeletonMotion converted = ToIdentityRest(skeleton, motion, EulerOrder::ZYX());
-  EXPECT_LT(MaxPositionDifference(skeleton, motion, converted.skeleton, converted.motion), 1e-12);
+  EXPECT_LT(MaxJointPositionDifference(skeleton, motion, converted.skeleton, converted.motion), 1e-12);
   double largest_step = 0.0;
   for (int f = 1; f < num_frames; ++f)
     largest_step = std::max(largest_step, (converted.motion.frames.row(f) -
@@ -281,7 +253,7 @@ TEST(ToAsfCompatible, KeepsWorldPositionsAndFrames) {
     ExpectAsfShape(s);
     EXPECT_EQ(s.NumChannels(), skeleton.NumChannels());
     EXPECT_EQ(converted.motion.frames, motion.frames);
-    EXPECT_LT(MaxPositionDifference(skeleton, motion, s, converted.motion), 1e-12);
+    EXPECT_LT(MaxJointPositionDifference(skeleton, motion, s, converted.motion), 1e-12);
     // Original joints keep their relative order (so the frame layout is the same) and their
     // channels; connectors have none and are named after the joints they join.
     int previous = -1;
@@ -333,7 +305,7 @@ TEST(ToAsfCompatible, SampleHumanoidKeepsPositions) {
   const Motion motion = RandomMotion(skeleton, 5, &random);
   const SkeletonMotion converted = ToAsfCompatible(skeleton, motion);
   ExpectAsfShape(converted.skeleton);
-  EXPECT_LT(MaxPositionDifference(skeleton, motion, converted.skeleton, converted.motion), 1e-12);
+  EXPECT_LT(MaxJointPositionDifference(skeleton, motion, converted.skeleton, converted.motion), 1e-12);
 }
 
 }  // namespace

@@ -24,19 +24,7 @@ namespace {
 std::vector<Eigen::VectorXd> RandomFrames(const Skeleton& skeleton) {
   RandomStream random(1);
   std::vector<Eigen::VectorXd> frames;
-  for (int i = 0; i < 64; ++i) {
-    Eigen::VectorXd frame(skeleton.NumChannels());
-    for (int j = 0; j < skeleton.NumJoints(); ++j) {
-      const Joint& joint = skeleton.joint(j);
-      for (std::size_t c = 0; c < joint.channels.size(); ++c) {
-        const ChannelLimits& limits = joint.limits[c];
-        const double lower = std::isfinite(limits.lower) ? limits.lower : -0.5;
-        const double upper = std::isfinite(limits.upper) ? limits.upper : 0.5;
-        frame[skeleton.ChannelOffset(j) + c] = random.Uniform(lower, upper);
-      }
-    }
-    frames.push_back(frame);
-  }
+  for (int i = 0; i < 64; ++i) frames.push_back(RandomFrameWithinLimits(skeleton, &random, 0.5));
   return frames;
 }
 

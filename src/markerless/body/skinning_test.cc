@@ -70,21 +70,6 @@ void* realloc(void* p, std::size_t size) {
 namespace markerless {
 namespace {
 
-// Random values inside each channel's limits (unbounded channels within +-1).
-Eigen::VectorXd RandomFrame(const Skeleton& skeleton, RandomStream* random) {
-  Eigen::VectorXd frame(skeleton.NumChannels());
-  for (int j = 0; j < skeleton.NumJoints(); ++j) {
-    const Joint& joint = skeleton.joint(j);
-    for (std::size_t c = 0; c < joint.channels.size(); ++c) {
-      const ChannelLimits& limits = joint.limits[c];
-      const double lower = std::isfinite(limits.lower) ? limits.lower : -1.0;
-      const double upper = std::isfinite(limits.upper) ? limits.upper : 1.0;
-      frame[skeleton.ChannelOffset(j) + c] = random->Uniform(lower, upper);
-    }
-  }
-  return frame;
-}
-
 // LBS straight from the BodyModel in double precision: v = sum_i w_i W_i(q) W_i(bind)^-1 v0.
 std::vector<Eigen::Vector3d> NaiveSkin(const BodyModel& body, const Eigen::VectorXd& frame) {
   JointTransforms posed, bind;
@@ -145,7 +130,7 @@ TEST(Skinning, BindPoseReturnsBindMesh) {
   }
   RandomStream random(11);
   BodyModel body = MakeProceduralBody(skeleton);
-  body.bind_frame = RandomFrame(skeleton, &random);  // same mesh, declared bound elsewhere
+  body.bind_frame = RandomFrameWithinLimits(skeleton, &random);  // same mesh, declared bound elsewhere
   const SkinningModel model(body);
   SkinningScratch scratch;
   PoseSkin(model, body.bind_frame, &scratch);
@@ -164,7 +149,7 @@ TEST(Skinning, RigidVertexMovesWithItsJoint) {
   JointTransforms bind;
   ComputeJointTransforms(skeleton, body.bind_frame, &bind);
   for (int trial = 0; trial < 10; ++trial) {
-    const Eigen::VectorXd frame = RandomFrame(skeleton, &random);
+    const Eigen::VectorXd frame = RandomFrameWithinLimits(skeleton, &random);
     PoseSkin(model, frame, &scratch);
     for (int v = 0; v < body.skin.NumVertices(); ++v) {
       ASSERT_EQ(body.skin.weights.offsets[v + 1] - body.skin.weights.offsets[v], 1);
@@ -193,7 +178,7 @@ TEST(Skinning, EqualsNaiveDoubleReferenceOnRandomPoses) {
     SkinningScratch scratch;
     RandomStream random(7);
     for (int trial = 0; trial < 20; ++trial) {
-      const Eigen::VectorXd frame = RandomFrame(skeleton, &random);
+      const Eigen::VectorXd frame = RandomFrameWithinLimits(skeleton, &random);
       PoseSkin(model, frame, &scratch);
       ASSERT_LT(MaxDistance(scratch.vertices, NaiveSkin(body, frame)), 1e-5) << body.name;
     }
@@ -219,7 +204,7 @@ TEST(Skinning, PoseSkinAllocatesNothingAfterWarmUp) {
   SkinningScratch scratch;  // sized by the first call
   RandomStream random(9);
   std::vector<Eigen::VectorXd> frames;
-  for (int i = 0; i < 8; ++i) frames.push_back(RandomFrame(skeleton, &random));
+  for (int i = 0; i < 8; ++i) frames.push_back(RandomFrameWithinLimits(skeleton, &random));
   PoseSkin(model, frames[0], &scratch);
   ComputeSkinNormals(model, &scratch);
   // Sanity: the counter does see allocations.
@@ -245,7 +230,7 @@ TEST(Skinning, SharedModelFromTwoThreadsMatchesSingleThreaded) {
   const SkinningModel model(body);
   RandomStream random(13);
   std::vector<Eigen::VectorXd> frames;
-  for (int i = 0; i < 40; ++i) frames.push_back(RandomFrame(skeleton, &random));
+  for (int i = 0; i < 40; ++i) frames.push_back(RandomFrameWithinLimits(skeleton, &random));
   std::vector<std::vector<Eigen::Vector3f>> expected(frames.size());
   {
     SkinningScratch scratch;
@@ -281,7 +266,7 @@ TEST(Skinning, NormalsAreOutwardAndRotateWithRigidParts) {
   JointTransforms bind;
   ComputeJointTransforms(skeleton, body.bind_frame, &bind);
   for (int trial = 0; trial < 5; ++trial) {
-    const Eigen::VectorXd frame = trial == 0 ? body.bind_frame : RandomFrame(skeleton, &random);
+    const Eigen::VectorXd frame = trial == 0 ? body.bind_frame : RandomFrameWithinLimits(skeleton, &random);
     PoseSkin(model, frame, &scratch);
     ComputeSkinNormals(model, &scratch);
     ASSERT_EQ(scratch.normals.size(), scratch.vertices.size());
@@ -311,7 +296,7 @@ TEST(Skinning, NormalsAreOutwardAndRotateWithRigidParts) {
     EXPECT_GT(bind_normals[v].cast<double>().dot(radial.normalized()), 0.5) << v;
   }
   // Posed normals of a rigid part are its bind normals rotated by the joint's motion.
-  const Eigen::VectorXd frame = RandomFrame(skeleton, &random);
+  const Eigen::VectorXd frame = RandomFrameWithinLimits(skeleton, &random);
   PoseSkin(model, frame, &scratch);
   ComputeSkinNormals(model, &scratch);
   for (int v = 0; v < body.skin.NumVertices(); ++v) {

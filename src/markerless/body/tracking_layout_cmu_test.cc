@@ -102,6 +102,15 @@ TEST(TrackingLayoutCmu, AsfAmcFramesConvertToTheStateAndBack) {
                &spine_refined);
     EXPECT_LT(spine_refined.mean_mm, 5.0);
     EXPECT_LT(spine_refined.mean_mm, 0.7 * refined.mean_mm);
+    // The 25 DOF with the subject's mean posture for the channels they do not hold (the base
+    // frame a tracker uses once it knows the subject) instead of the rest pose: measured refined
+    // means 5.3, 4.3, 3.6 mm.
+    TrackingLayoutOptions mean_posture;
+    mean_posture.base_frame = motion.frames.colwise().mean().transpose();
+    FitStats posture_copied, posture_refined;
+    MeasureFit(asf.skeleton, motion, name + " mean posture", mean_posture, &posture_copied,
+               &posture_refined);
+    EXPECT_LT(posture_refined.mean_mm, refined.mean_mm);
   }
 }
 

@@ -160,17 +160,24 @@ PoseResult PoseImpl(const PoseCommandOptions& options) {
   const std::vector<WorldSegment> bones = SkeletonBones(body.skeleton, scratch.world_from_joint);
   RgbImage picture;
   if (options.view == "camera") {
-    // A 50-degree camera 3.5 m in front of the body's centre, at chest height.
+    // A 30-degree camera in front of the body (+Z side), slightly above its centre, far enough
+    // that the body's bounding sphere fits the smaller image dimension.
     Eigen::Vector3d low = Eigen::Vector3d::Constant(1e30), high = -low;
     for (const Eigen::Vector3f& v : scratch.vertices) {
       low = low.cwiseMin(v.cast<double>());
       high = high.cwiseMax(v.cast<double>());
     }
     const Eigen::Vector3d centre = 0.5 * (low + high);
-    const Camera camera = MakeLookAtCamera("front", options.width, options.height,
-                                           50.0 * std::numbers::pi / 180.0,
-                                           centre + Eigen::Vector3d(0.0, 0.3, 3.5), centre,
-                                           Eigen::Vector3d::UnitY());
+    const double radius = 0.5 * (high - low).norm();
+    const double horizontal_fov = 30.0 * std::numbers::pi / 180.0;
+    const double smaller_fov =
+        2.0 * std::atan(std::tan(horizontal_fov / 2) * std::min(1.0, double(options.height) /
+                                                                          options.width));
+    const double distance = 1.05 * radius / std::sin(smaller_fov / 2);
+    const Eigen::Vector3d eye =
+        centre + distance * Eigen::Vector3d(0.0, 0.15, 1.0).normalized();
+    const Camera camera = MakeLookAtCamera("front", options.width, options.height, horizontal_fov,
+                                           eye, centre, Eigen::Vector3d::UnitY());
     picture = PaintMesh(camera, scratch.vertices, model.triangles(), paint, bones);
   } else {
     MARKERLESS_CHECK(options.view == "front" || options.view == "side" || options.view == "top",

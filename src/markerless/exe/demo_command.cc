@@ -48,24 +48,6 @@ void Blit(const RgbImage& tile, int x0, int y0, RgbImage* sheet) {
         for (int c = 0; c < 3; ++c) sheet->at(x0 + x, y0 + y, c) = tile.at(x, y, c);
 }
 
-// Largest distance between corresponding joints of two motions over all frames [m].
-double MaxJointDistance(const Skeleton& skeleton_a, const Motion& a, const Skeleton& skeleton_b,
-                        const Motion& b) {
-  MARKERLESS_CHECK(a.NumFrames() == b.NumFrames(), "motions of {} and {} frames", a.NumFrames(),
-                   b.NumFrames());
-  double worst = 0.0;
-  for (int f = 0; f < a.NumFrames(); ++f) {
-    const auto pa = ComputeJointPositions(skeleton_a, a.Frame(f));
-    const auto pb = ComputeJointPositions(skeleton_b, b.Frame(f));
-    for (int j = 0; j < skeleton_a.NumJoints(); ++j) {
-      const std::optional<int> k = skeleton_b.FindJoint(skeleton_a.joint(j).name);
-      MARKERLESS_CHECK(k.has_value(), "joint '{}' lost in the round trip", skeleton_a.joint(j).name);
-      worst = std::max(worst, (pa[j] - pb[*k]).norm());
-    }
-  }
-  return worst;
-}
-
 int RunDemoImpl(const DemoOptions& options) {
   const Timer timer;
   namespace fs = std::filesystem;
@@ -108,8 +90,10 @@ int RunDemoImpl(const DemoOptions& options) {
   WriteMotionFiles({staging / "walk.asf", staging / "walk.amc"}, skeleton, motion);
   const SkeletonMotion from_bvh = ReadMotionFiles({staging / "walk.bvh"});
   const SkeletonMotion from_amc = ReadMotionFiles({staging / "walk.asf", staging / "walk.amc"});
-  const double bvh_error = MaxJointDistance(skeleton, motion, from_bvh.skeleton, from_bvh.motion);
-  const double amc_error = MaxJointDistance(skeleton, motion, from_amc.skeleton, from_amc.motion);
+  const double bvh_error =
+      MaxJointPositionDifference(skeleton, motion, from_bvh.skeleton, from_bvh.motion);
+  const double amc_error =
+      MaxJointPositionDifference(skeleton, motion, from_amc.skeleton, from_amc.motion);
 
   std::fprintf(stderr, "[4/4] pictures\n");
   const int tile_width = 320, tile_height = 400;
@@ -132,13 +116,12 @@ int RunDemoImpl(const DemoOptions& options) {
       PoseSkin(model, motion.Frame(frame), &scratch);
       // A camera outside the walking circle at eye height, turned towards the walker.
       const Eigen::Vector3d target = scratch.world_from_joint[0].translation();
-      const Camera camera = MakeLookAtCamera(
-          "demo", tile_width, tile_height, 36.0 * std::numbers::pi / 180.0,
-          Eigen::Vector3d(0.0, 1.5, 4.0), Eigen::Vector3d(target.x(), 0.85, target.z()),
-          Eigen::Vector3d::UnitY());
-      const RgbImage picture =
-          PaintMesh(camera, scratch.vertices, model.triangles(), paint,
-                    SkeletonBones(loaded.skeleton, scratch.world_from_joint));
+      const Camera camera =
+          MakeLookAtCamera("demo", tile_width, tile_height, 36.0 * std::numbers::pi / 180.0,
+                           Eigen::Vector3d(0.0, 1.5, 4.0),
+                           Eigen::Vector3d(target.x(), 0.85, target.z()), Eigen::Vector3d::UnitY());
+      const RgbImage picture = PaintMesh(camera, scratch.vertices, model.triangles(), paint,
+                                         SkeletonBones(loaded.skeleton, scratch.world_from_joint));
       WritePng(staging / "poses" / fmt::format("{}_frame{:03d}.png", bodies[b].name, frame),
                picture);
       if (p == 0)
@@ -160,7 +143,8 @@ int RunDemoImpl(const DemoOptions& options) {
   summary["skeleton"] = {{"joints", skeleton.NumJoints()}, {"channels", skeleton.NumChannels()}};
   summary["motion"] = {{"frames", motion.NumFrames()}, {"frame_rate_hz", 1.0 / motion.frame_time}};
   summary["bodies"] = body_summaries;
-  summary["round_trip_max_joint_error_mm"] = {{"bvh", bvh_error * 1e3}, {"asf_amc", amc_error * 1e3}};
+  summary["round_trip_max_joint_error_mm"] = {{"bvh", bvh_error * 1e3},
+                                              {"asf_amc", amc_error * 1e3}};
   summary["seconds"] = timer.ElapsedSeconds();
   WriteFileAtomically(staging / "summary.json",
                       [&](std::ostream& out) { out << summary.dump(2) << "\n"; });

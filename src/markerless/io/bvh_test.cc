@@ -23,28 +23,6 @@ using ::testing::HasSubstr;
 constexpr double kPi = std::numbers::pi;
 constexpr double kCmuUnit = 0.0254 / 0.45;
 
-// Largest distance between same-named joints (origins and end sites) over all frames.
-double MaxPositionDifference(const Skeleton& a, const Motion& motion_a, const Skeleton& b,
-                             const Motion& motion_b) {
-  EXPECT_EQ(motion_a.NumFrames(), motion_b.NumFrames());
-  JointTransforms ta, tb;
-  double worst = 0.0;
-  for (int f = 0; f < std::min(motion_a.NumFrames(), motion_b.NumFrames()); ++f) {
-    ComputeJointTransforms(a, motion_a.Frame(f), &ta);
-    ComputeJointTransforms(b, motion_b.Frame(f), &tb);
-    for (int j = 0; j < a.NumJoints(); ++j) {
-      const std::optional<int> k = b.FindJoint(a.joint(j).name);
-      if (!k) {
-        ADD_FAILURE() << "joint " << a.joint(j).name << " is missing";
-        return INFINITY;
-      }
-      worst = std::max(worst, (ta[j].translation() - tb[*k].translation()).norm());
-      worst = std::max(worst, (EndSitePosition(a, ta, j) - EndSitePosition(b, tb, *k)).norm());
-    }
-  }
-  return worst;
-}
-
 // A humanoid with BVH-unlike features: rest rotations, one- and two-channel joints in other
 // orders, a joint without channels and translation channels on a non-root joint.
 Skeleton AwkwardSkeleton() {
@@ -167,7 +145,7 @@ TEST(WriteBvh, CmuFileRoundTripsThroughFile) {
     EXPECT_EQ(back.skeleton.NumJoints(), 31);
     EXPECT_EQ(back.skeleton.NumChannels(), 96);
     EXPECT_NEAR(back.motion.frame_time, data.motion.frame_time, 1e-15);
-    const double error = MaxPositionDifference(data.skeleton, data.motion, back.skeleton, back.motion);
+    const double error = MaxJointPositionDifference(data.skeleton, data.motion, back.skeleton, back.motion);
     EXPECT_LT(error, 1e-6) << "unit " << unit << " order " << order.ToString();
     RecordProperty("max_error_m_" + order.ToString(), std::to_string(error));
   }
@@ -188,14 +166,14 @@ TEST(WriteBvh, RoundTripKeepsPositionsForEveryOrderAndUnit) {
       // Through a stream, with the unit detected ...
       const BvhData from_stream = ParseBvh(ToBvhText(skeleton, motion, options), "memory.bvh");
       EXPECT_DOUBLE_EQ(from_stream.metres_per_unit, unit);
-      EXPECT_LT(MaxPositionDifference(skeleton, motion, from_stream.skeleton, from_stream.motion),
+      EXPECT_LT(MaxJointPositionDifference(skeleton, motion, from_stream.skeleton, from_stream.motion),
                 1e-6)
           << letters << " " << unit;
       // ... and through a file, with the unit given.
       const std::filesystem::path path = dir / "motion.bvh";
       WriteBvh(path, skeleton, motion, options);
       const BvhData from_file = ReadBvh(path, {.metres_per_unit = unit});
-      EXPECT_LT(MaxPositionDifference(skeleton, motion, from_file.skeleton, from_file.motion), 1e-6)
+      EXPECT_LT(MaxJointPositionDifference(skeleton, motion, from_file.skeleton, from_file.motion), 1e-6)
           << letters << " " << unit;
       // The written channels follow the requested order.
       for (const Joint& joint : from_file.skeleton.joints()) {
@@ -302,7 +280,7 @@ TEST(ReadBvh, DetectsUnitsFromSkeletonSize) {
     EXPECT_THAT(error.what(), HasSubstr("scale"));
   }
   const BvhData data = ParseBvh(text, "odd_unit.bvh", {.metres_per_unit = 0.2});
-  EXPECT_LT(MaxPositionDifference(skeleton, motion, data.skeleton, data.motion), 1e-9);
+  EXPECT_LT(MaxJointPositionDifference(skeleton, motion, data.skeleton, data.motion), 1e-9);
   EXPECT_THROW(ParseBvh(text, "x.bvh", {.metres_per_unit = -1.0}), InvalidInputError);
 }
 

@@ -16,35 +16,6 @@ namespace {
 
 using ::testing::HasSubstr;
 
-// Largest distance between corresponding joints (origins and end sites) over all frames. Joints
-// correspond by name, except that the roots always correspond (ASF names its root "root").
-// Joints of `a` only (none expected) fail the test.
-double MaxPositionDifference(const Skeleton& a, const Motion& motion_a, const Skeleton& b,
-                             const Motion& motion_b, bool compare_end_sites = true) {
-  EXPECT_EQ(motion_a.NumFrames(), motion_b.NumFrames());
-  std::vector<int> match(a.NumJoints(), 0);
-  for (int j = 1; j < a.NumJoints(); ++j) {
-    const std::optional<int> k = b.FindJoint(a.joint(j).name);
-    if (!k) {
-      ADD_FAILURE() << "joint " << a.joint(j).name << " is missing";
-      return INFINITY;
-    }
-    match[j] = *k;
-  }
-  JointTransforms ta, tb;
-  double worst = 0.0;
-  for (int f = 0; f < std::min(motion_a.NumFrames(), motion_b.NumFrames()); ++f) {
-    ComputeJointTransforms(a, motion_a.Frame(f), &ta);
-    ComputeJointTransforms(b, motion_b.Frame(f), &tb);
-    for (int j = 0; j < a.NumJoints(); ++j) {
-      worst = std::max(worst, (ta[j].translation() - tb[match[j]].translation()).norm());
-      if (compare_end_sites && a.joint(j).end_site && b.joint(match[j]).end_site)
-        worst = std::max(worst, (EndSitePosition(a, ta, j) - EndSitePosition(b, tb, match[j])).norm());
-    }
-  }
-  return worst;
-}
-
 TEST(ReadMotionFiles, CmuWalkKeepsPositionsThroughToIdentityRest) {
   MARKERLESS_REQUIRE_SHARED_DATA();
   MotionSourceInfo info;
@@ -61,13 +32,13 @@ TEST(ReadMotionFiles, CmuWalkKeepsPositionsThroughToIdentityRest) {
     const SkeletonMotion converted = ToIdentityRest(walk.skeleton, walk.motion, order);
     EXPECT_TRUE(HasIdentityRest(converted.skeleton));
     const double error =
-        MaxPositionDifference(walk.skeleton, walk.motion, converted.skeleton, converted.motion);
+        MaxJointPositionDifference(walk.skeleton, walk.motion, converted.skeleton, converted.motion);
     EXPECT_LT(error, 1e-12) << order.ToString();
     RecordProperty("identity_rest_max_error_m", std::to_string(error));
   }
   const SkeletonMotion asf_like = ToAsfCompatible(walk.skeleton, walk.motion);
   EXPECT_TRUE(IsAsfCompatible(asf_like.skeleton));
-  EXPECT_LT(MaxPositionDifference(walk.skeleton, walk.motion, asf_like.skeleton, asf_like.motion),
+  EXPECT_LT(MaxJointPositionDifference(walk.skeleton, walk.motion, asf_like.skeleton, asf_like.motion),
             1e-12);
 }
 
@@ -80,12 +51,12 @@ TEST(MotionFiles, AmcToBvhToAmcKeepsJointPositions) {
   MotionSourceInfo info;
   const SkeletonMotion bvh = ReadMotionFiles({dir / "walk.bvh"}, {}, &info);
   EXPECT_DOUBLE_EQ(info.bvh_metres_per_unit, 0.01);  // written in cm, detected as cm
-  const double bvh_error = MaxPositionDifference(walk.skeleton, walk.motion, bvh.skeleton, bvh.motion);
+  const double bvh_error = MaxJointPositionDifference(walk.skeleton, walk.motion, bvh.skeleton, bvh.motion);
   EXPECT_LT(bvh_error, 1e-6);
 
   WriteMotionFiles({dir / "walk2.asf", dir / "walk2.amc"}, bvh.skeleton, bvh.motion);
   const SkeletonMotion back = ReadMotionFiles({dir / "walk2.asf", dir / "walk2.amc"});
-  const double error = MaxPositionDifference(walk.skeleton, walk.motion, back.skeleton, back.motion);
+  const double error = MaxJointPositionDifference(walk.skeleton, walk.motion, back.skeleton, back.motion);
   EXPECT_LT(error, 1e-4);  // < 0.1 mm
   RecordProperty("amc_bvh_amc_max_error_m", std::to_string(error));
   std::printf("AMC -> BVH: max joint position error %.3g m; AMC -> BVH -> AMC: %.3g m\n", bvh_error,
@@ -102,14 +73,12 @@ TEST(MotionFiles, BvhToAsfAmcToBvhKeepsJointPositions) {
   EXPECT_TRUE(IsAsfCompatible(ToAsfCompatible(walk.skeleton, walk.motion).skeleton));
   EXPECT_EQ(asf.skeleton.NumJoints(), walk.skeleton.NumJoints());
   EXPECT_EQ(asf.skeleton.NumChannels(), 96);
-  const double asf_error = MaxPositionDifference(walk.skeleton, walk.motion, asf.skeleton, asf.motion,
-                                                 /*compare_end_sites=*/true);
+  const double asf_error = MaxJointPositionDifference(walk.skeleton, walk.motion, asf.skeleton, asf.motion);
   EXPECT_LT(asf_error, 1e-6);
 
   WriteMotionFiles({dir / "back.bvh"}, asf.skeleton, asf.motion);
   const SkeletonMotion back = ReadMotionFiles({dir / "back.bvh"});
-  const double error = MaxPositionDifference(walk.skeleton, walk.motion, back.skeleton, back.motion,
-                                             /*compare_end_sites=*/true);
+  const double error = MaxJointPositionDifference(walk.skeleton, walk.motion, back.skeleton, back.motion);
   EXPECT_LT(error, 1e-4);  // < 0.1 mm
   RecordProperty("bvh_asf_bvh_max_error_m", std::to_string(error));
   std::printf("BVH -> ASF/AMC: max joint position error %.3g m; BVH -> ASF/AMC -> BVH: %.3g m\n",
@@ -207,7 +176,7 @@ TEST(WriteMotionFiles, SampleHumanoidWithMotionRoundTripsThroughAsfAmc) {
     for (int c = 0; c < skeleton.NumChannels(); ++c) motion.frames(f, c) = 0.01 * (f + 1) * ((c % 7) - 3);
   WriteMotionFiles({dir / "h.asf", dir / "h.amc"}, skeleton, motion);
   const SkeletonMotion back = ReadMotionFiles({dir / "h.asf", dir / "h.amc"});
-  EXPECT_LT(MaxPositionDifference(skeleton, motion, back.skeleton, back.motion), 1e-9);
+  EXPECT_LT(MaxJointPositionDifference(skeleton, motion, back.skeleton, back.motion), 1e-9);
 }
 
 }  // namespace
