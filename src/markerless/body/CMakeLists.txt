@@ -8,6 +8,7 @@ markerless_add_library(body
 
 markerless_add_test(body kinematics_test SOURCES kinematics_test.cc LINK markerless_body)
 markerless_add_test(body skinning_test SOURCES skinning_test.cc LINK markerless_body)
+markerless_add_test(body body_model_test SOURCES body_model_test.cc LINK markerless_body)
 markerless_add_test(body body_builders_test SOURCES body_builders_test.cc LINK markerless_body)
 markerless_add_test(body joint_map_test SOURCES joint_map_test.cc LINK markerless_body)
 markerless_add_test(body tracking_layout_test SOURCES tracking_layout_test.cc LINK markerless_body)

@@ -32,6 +32,8 @@ void SkinWeights::Normalize() {
 }
 
 void SkinWeights::Prune(int max_influences) {
+  MARKERLESS_CHECK(max_influences >= 1, "cannot prune skin weights to {} influences per vertex",
+                   max_influences);
   SkinWeights pruned;
   std::vector<std::pair<int, float>> row;
   for (int v = 0; v < NumVertices(); ++v) {
@@ -55,6 +57,12 @@ void SkinMesh::Validate(int num_joints) const {
                        "triangle {} names vertex {} of a {}-vertex mesh", t, triangles[t][k], n);
   MARKERLESS_CHECK(weights.NumVertices() == n, "skin weights cover {} vertices, the mesh has {}",
                    weights.NumVertices(), n);
+  // The compressed rows must index inside joints/weights before any row is read.
+  MARKERLESS_CHECK(weights.offsets.front() == 0 && weights.joints.size() == weights.weights.size() &&
+                       weights.offsets.back() == static_cast<int>(weights.joints.size()),
+                   "skin weights are malformed: offsets run from {} to {}, {} joints, {} weights",
+                   weights.offsets.front(), weights.offsets.back(), weights.joints.size(),
+                   weights.weights.size());
   for (int v = 0; v < n; ++v) {
     MARKERLESS_CHECK(weights.offsets[v + 1] > weights.offsets[v], "skin vertex {} has no weights",
                      v);
@@ -69,6 +77,7 @@ void BodyModel::Validate() const {
   MARKERLESS_CHECK(bind_frame.size() == skeleton.NumChannels(),
                    "body '{}': bind frame has {} values, skeleton {} channels", name,
                    bind_frame.size(), skeleton.NumChannels());
+  MARKERLESS_CHECK(bind_frame.allFinite(), "body '{}': bind frame is not finite", name);
   skin.Validate(skeleton.NumJoints());
   layout.Validate(skeleton);
 }

@@ -28,7 +28,8 @@ struct SkinWeights {
   // Scales each vertex's weights to sum to 1; throws InvalidInputError naming the first vertex
   // whose weights are all zero, negative or not finite.
   void Normalize();
-  // Keeps each vertex's `max_influences` largest weights (then renormalise).
+  // Keeps each vertex's `max_influences` (>= 1, else InvalidInputError) largest weights; does not
+  // renormalise (call Normalize afterwards).
   void Prune(int max_influences);
 };
 
@@ -40,7 +41,8 @@ struct SkinMesh {
   int NumVertices() const { return static_cast<int>(vertices.size()); }
   int NumTriangles() const { return static_cast<int>(triangles.size()); }
   // Throws InvalidInputError when indices are out of range, a vertex is not finite, or the
-  // weights do not cover every vertex / name a joint outside [0, num_joints).
+  // weights are malformed (offsets not 0 .. joints.size(), joints/weights of different sizes),
+  // do not cover every vertex or name a joint outside [0, num_joints).
   void Validate(int num_joints) const;
 };
 

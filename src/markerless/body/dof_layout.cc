@@ -1,5 +1,6 @@
 #include "markerless/body/dof_layout.h"
 
+#include <cassert>
 #include <cmath>
 
 #include "markerless/util/error.h"

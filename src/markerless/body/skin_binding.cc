@@ -20,6 +20,8 @@ std::string SkinBindingOptions::Check() const {
   if (!(min_bone_length_m > 0.0) || !std::isfinite(min_bone_length_m))
     return fmt::format("min_bone_length_m {} must be > 0", min_bone_length_m);
   if (max_influences < 0) return fmt::format("max_influences {} must be >= 0", max_influences);
+  if (!(smoothing_radius_m >= 0.0) || !std::isfinite(smoothing_radius_m))
+    return fmt::format("smoothing_radius_m {} must be >= 0 (0 = off)", smoothing_radius_m);
   return {};
 }
 
@@ -91,8 +93,9 @@ void SmoothRows(const SkinMesh& skin, double radius, Eigen::MatrixXf* rows, int*
   if (!(h > 0.0)) return;
   constexpr double kAlpha = 0.5;
   constexpr int kMaxIterations = 2000;
-  const int iterations =
-      std::min(kMaxIterations, static_cast<int>(std::lround(std::pow(radius / h, 2) / kAlpha)));
+  // Capped in double: (radius / h)^2 overflows long (lround) for a large radius or tiny edges.
+  const int iterations = static_cast<int>(
+      std::lround(std::min<double>(kMaxIterations, std::pow(radius / h, 2) / kAlpha)));
   // Row-major copies so that a vertex's row is contiguous.
   using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   RowMatrix current = *rows, next(current.rows(), current.cols());
@@ -278,7 +281,6 @@ BodyModel BindSkinToSkeleton(const BodyModel& source, const Skeleton& target,
       for (int j = 0; j < ns; ++j)
         if (b(v, j) > min_weight * total) row.emplace_back(match[j], b(v, j));
       std::sort(row.begin(), row.end());
-      for (const auto& r : row) target_weighted[r.first] = true;
       result.skin.weights.AddVertex(row);
     }
   };
@@ -304,6 +306,8 @@ BodyModel BindSkinToSkeleton(const BodyModel& source, const Skeleton& target,
     result.skin.weights.Prune(options.max_influences);
     result.skin.weights.Normalize();
   }
+  // From the final weights: pruning may have removed a joint's last influence.
+  for (const int k : result.skin.weights.joints) target_weighted[k] = true;
   for (int k = 0; k < target.NumJoints(); ++k)
     if (!target_weighted[k]) report.unweighted_target_joints.push_back(target.joint(k).name);
   result.Validate();

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -205,6 +206,56 @@ TEST(BindSkinToSkeleton, RejectsUnknownNamingAndBadOptions) {
   options = {};
   options.min_bone_length_m = std::nan("");
   EXPECT_THROW(BindSkinToSkeleton(body, body.skeleton, options), InvalidInputError);
+  // A NaN smoothing radius used to pass Check() and run std::lround(NaN) iterations.
+  options = {};
+  options.smoothing_radius_m = std::nan("");
+  EXPECT_FALSE(options.Check().empty());
+  EXPECT_THROW(BindSkinToSkeleton(body, body.skeleton, options), InvalidInputError);
+  options.smoothing_radius_m = -0.01;
+  EXPECT_FALSE(options.Check().empty());
+}
+
+// (radius / h)^2 beyond the range of long made std::lround overflow, and the iteration count
+// came out as 0 (no smoothing) instead of the cap of 2000.
+TEST(BindSkinToSkeleton, HugeSmoothingRadiusRunsTheCappedIterations) {
+  std::vector<VertexOrigin> origins;
+  const BodyModel body = CylinderBody(MakeSampleHumanoid(), &origins);
+  SkinBindingOptions options;
+  options.smoothing_radius_m = 1e12;
+  SkinBindingSummary summary;
+  const BodyModel bound = BindSkinToSkeleton(body, body.skeleton, options, &summary);
+  EXPECT_EQ(summary.smoothing_iterations, 2000);
+  // Each cylinder is rigid to one joint, so smoothing changes nothing.
+  for (int v = 0; v < body.skin.NumVertices(); ++v)
+    ASSERT_LT((bound.skin.vertices[v] - body.skin.vertices[v]).norm(), 1e-6f) << v;
+}
+
+// unweighted_target_joints used to be computed before max_influences pruning, so a target joint
+// whose every influence was pruned away went unreported.
+TEST(BindSkinToSkeleton, ReportsTargetJointsThatPruningLeftUnweighted) {
+  std::vector<VertexOrigin> origins;
+  BodyModel body = CylinderBody(MakeSampleHumanoid(), &origins);
+  // A branch joint (three children at one point): no cylinder of its own, and no unmatched
+  // descendant whose weight would merge into it.
+  const int thorax = body.skeleton.JointIndex("thorax");
+  SkinWeights weights;
+  for (int v = 0; v < body.skin.NumVertices(); ++v) {
+    const int joint = body.skin.weights.joints[body.skin.weights.offsets[v]];
+    ASSERT_NE(joint, thorax);
+    weights.AddVertex({{joint, 0.8f}, {thorax, 0.2f}});
+  }
+  body.skin.weights = weights;
+  SkinBindingOptions options;
+  options.max_influences = 1;
+  SkinBindingSummary summary;
+  const BodyModel bound = BindSkinToSkeleton(body, body.skeleton, options, &summary);
+  for (int v = 0; v < bound.skin.NumVertices(); ++v)
+    ASSERT_EQ(bound.skin.weights.offsets[v + 1] - bound.skin.weights.offsets[v], 1) << v;
+  EXPECT_EQ(
+      std::count(bound.skin.weights.joints.begin(), bound.skin.weights.joints.end(), thorax), 0);
+  EXPECT_NE(std::find(summary.unweighted_target_joints.begin(),
+                      summary.unweighted_target_joints.end(), "thorax"),
+            summary.unweighted_target_joints.end());
 }
 
 TEST(AssignWeightsByDistance, CylindersGoToTheirBones) {

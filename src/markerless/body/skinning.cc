@@ -52,6 +52,7 @@ SkinningModel::SkinningModel(const BodyModel& body) : skeleton_(body.skeleton) {
   MARKERLESS_CHECK(body.bind_frame.size() == body.skeleton.NumChannels(),
                    "body '{}': bind frame has {} values, skeleton {} channels", body.name,
                    body.bind_frame.size(), body.skeleton.NumChannels());
+  MARKERLESS_CHECK(body.bind_frame.allFinite(), "body '{}': bind frame is not finite", body.name);
   body.skin.Validate(body.skeleton.NumJoints());
   num_vertices_ = body.skin.NumVertices();
   triangles_ = body.skin.triangles;

@@ -332,6 +332,17 @@ void ErrorStats(const Eigen::VectorXd& residual, double* mean, double* rms, doub
   if (max) *max = worst;
 }
 
+// EvalJointPositions only asserts; a set made for another skeleton would index out of range.
+void CheckEvalJointSet(const Skeleton& skeleton, const EvalJointSet& eval_joints) {
+  for (int i = 0; i < kNumEvalJoints; ++i)
+    MARKERLESS_CHECK(eval_joints.joint[i] >= 0 && eval_joints.joint[i] < skeleton.NumJoints() &&
+                         eval_joints.point_in_joint[i].allFinite(),
+                     "evaluation joint '{}' names joint {} of a {}-joint skeleton (an "
+                     "EvalJointSet of another skeleton?)",
+                     EvalJointName(static_cast<EvalJoint>(i)), eval_joints.joint[i],
+                     skeleton.NumJoints());
+}
+
 void Clamp(const DofLayout& layout, Eigen::VectorXd* state) {
   for (int i = 0; i < layout.Size(); ++i)
     (*state)[i] = std::clamp((*state)[i], layout.dofs[i].limits.lower, layout.dofs[i].limits.upper);
@@ -353,6 +364,7 @@ Eigen::VectorXd FitStateToPositions(const Skeleton& skeleton, const DofLayout& l
     MARKERLESS_CHECK(target_in_world[i].allFinite(), "target position of '{}' is not finite",
                      EvalJointName(static_cast<EvalJoint>(i)));
   layout.Validate(skeleton);
+  CheckEvalJointSet(skeleton, eval_joints);
 
   const int n = layout.Size();
   EvalJointResidual residual_of(skeleton, layout, eval_joints, target_in_world);
@@ -442,6 +454,7 @@ Eigen::VectorXd FitStateToFrame(const Skeleton& skeleton, const DofLayout& layou
                    "a frame has {} values, the skeleton {} channels", frame.size(),
                    skeleton.NumChannels());
   MARKERLESS_CHECK(frame.allFinite(), "the frame to fit is not finite");
+  CheckEvalJointSet(skeleton, eval_joints);
   JointTransforms world_from_joint;
   ComputeJointTransforms(skeleton, frame, &world_from_joint);
   const std::array<Eigen::Vector3d, kNumEvalJoints> target =

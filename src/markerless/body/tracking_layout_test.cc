@@ -410,5 +410,19 @@ TEST(StateFit, RejectsBadInput) {
                InvalidInputError);
 }
 
+// An EvalJointSet made for another (larger) skeleton used to be indexed unchecked.
+TEST(StateFit, RejectsAnEvalJointSetOfAnotherSkeleton) {
+  const Skeleton humanoid = MakeSampleHumanoid();
+  const DofLayout layout = MakeTrackingLayout(humanoid);
+  EvalJointSet eval = MakeEvalJointSet(humanoid);
+  eval.joint[kNumEvalJoints - 1] = humanoid.NumJoints();
+  std::array<Eigen::Vector3d, kNumEvalJoints> target;
+  target.fill(Eigen::Vector3d::Zero());
+  EXPECT_THROW(FitStateToPositions(humanoid, layout, eval, target,
+                                   Eigen::VectorXd::Zero(layout.Size())),
+               InvalidInputError);
+  EXPECT_THROW(FitStateToFrame(humanoid, layout, eval, humanoid.RestFrame()), InvalidInputError);
+}
+
 }  // namespace
 }  // namespace markerless

@@ -1,7 +1,9 @@
 #include "markerless/exe/body_commands.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <numbers>
+#include <optional>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -50,6 +52,17 @@ nlohmann::json BodySummary(const BodyModel& body) {
   return json;
 }
 
+// The tracking DOF of a skeleton as "dof", or, for a skeleton without the joints the tracking
+// layout needs (not a humanoid, or names of no known convention), "tracking_layout" saying why:
+// such a file is still summarised.
+void AddTrackingDof(const Skeleton& skeleton, nlohmann::json* json) {
+  try {
+    (*json)["dof"] = MakeTrackingLayout(skeleton).Size();
+  } catch (const InvalidInputError& error) {
+    (*json)["tracking_layout"] = fmt::format("none: {}", error.what());
+  }
+}
+
 }  // namespace
 
 BodyModel BuildBodyImpl(const BodyCommandOptions& options) {
@@ -74,10 +87,10 @@ nlohmann::json SummariseFile(const std::filesystem::path& path,
     json["name"] = asf.name;
     json["length_scale"] = asf.units.length_scale;
     json["angles"] = asf.units.degrees ? "degrees" : "radians";
-    json["dof"] = MakeTrackingLayout(asf.skeleton).Size();
+    AddTrackingDof(asf.skeleton, &json);
   } else if (extension == ".amc") {
-    MARKERLESS_CHECK(!skeleton_for_amc.empty(), "{}: an AMC motion needs its ASF skeleton (--skeleton)",
-                     path.string());
+    MARKERLESS_CHECK(!skeleton_for_amc.empty(),
+                     "{}: an AMC motion needs its ASF skeleton (--skeleton)", path.string());
     const AsfData asf = ReadAsf(skeleton_for_amc);
     const Motion motion = ReadAmc(path, asf);
     json = SkeletonSummary(asf.skeleton);
@@ -85,7 +98,7 @@ nlohmann::json SummariseFile(const std::filesystem::path& path,
     json["frames"] = motion.NumFrames();
     json["frame_rate_hz"] = 1.0 / motion.frame_time;
     json["duration_s"] = motion.NumFrames() * motion.frame_time;
-    json["dof"] = MakeTrackingLayout(asf.skeleton).Size();
+    AddTrackingDof(asf.skeleton, &json);
   } else if (extension == ".bvh") {
     const BvhData bvh = ReadBvh(path);
     json = SkeletonSummary(bvh.skeleton);
@@ -94,7 +107,7 @@ nlohmann::json SummariseFile(const std::filesystem::path& path,
     json["frame_rate_hz"] = 1.0 / bvh.motion.frame_time;
     json["duration_s"] = bvh.motion.NumFrames() * bvh.motion.frame_time;
     json["metres_per_unit"] = bvh.metres_per_unit;
-    json["dof"] = MakeTrackingLayout(bvh.skeleton).Size();
+    AddTrackingDof(bvh.skeleton, &json);
   } else if (extension == ".glb" || extension == ".gltf") {
     json = BodySummary(LoadBody(path));
     json["kind"] = "body model (glTF)";
@@ -106,9 +119,10 @@ nlohmann::json SummariseFile(const std::filesystem::path& path,
     json["bones"] = mesh.skeleton.NumJoints();
     json["weighted"] = !mesh.skin.weights.joints.empty();
   } else {
-    MARKERLESS_THROW(InvalidInputError,
-                     "{}: unsupported file type '{}' (known: .asf .amc .bvh .glb .gltf .obj .fbx .dae)",
-                     path.string(), extension);
+    MARKERLESS_THROW(
+        InvalidInputError,
+        "{}: unsupported file type '{}' (known: .asf .amc .bvh .glb .gltf .obj .fbx .dae)",
+        path.string(), extension);
   }
   json["file"] = path.string();
   return json;
@@ -116,7 +130,12 @@ nlohmann::json SummariseFile(const std::filesystem::path& path,
 
 std::string FormatSummary(const nlohmann::json& summary) {
   std::string text;
+  // "file" and "kind" first, then the rest in key order.
+  for (const char* key : {"file", "kind"})
+    if (summary.contains(key))
+      text += fmt::format("{:>16}: {}\n", key, summary[key].get<std::string>());
   for (const auto& [key, value] : summary.items()) {
+    if (key == "file" || key == "kind") continue;
     const std::string shown = value.is_string() ? value.get<std::string>() : value.dump();
     text += fmt::format("{:>16}: {}\n", key, shown);
   }
@@ -125,28 +144,48 @@ std::string FormatSummary(const nlohmann::json& summary) {
 
 PoseResult PoseImpl(const PoseCommandOptions& options) {
   MARKERLESS_CHECK(!options.output_prefix.empty(), "no output prefix given");
-  MARKERLESS_CHECK(options.width > 0 && options.height > 0 && options.width <= 8192 &&
-                       options.height <= 8192,
-                   "image size {}x{} is not in 1..8192", options.width, options.height);
-  // The motion (if any) decides the skeleton of built-in bodies.
+  MARKERLESS_CHECK(
+      options.width > 0 && options.height > 0 && options.width <= 8192 && options.height <= 8192,
+      "image size {}x{} is not in 1..8192", options.width, options.height);
+  MARKERLESS_CHECK(options.view == "front" || options.view == "side" || options.view == "top" ||
+                       options.view == "camera",
+                   "view '{}' is not front, side, top or camera", options.view);
+  const bool built_in = IsBuiltInSkinSpec(options.body);
+  // Flags that would otherwise be silently ignored.
+  MARKERLESS_CHECK(options.skeleton.empty() || (built_in && options.motion.empty()),
+                   "--skeleton '{}' is only for a built-in skin without --motion (a body file "
+                   "has its skeleton; a motion gives its own)",
+                   options.skeleton);
+  MARKERLESS_CHECK(options.frame == 0 || !options.motion.empty(),
+                   "--frame {} needs a --motion (without one the body is shown at its bind pose)",
+                   options.frame);
+  // The motion (if any) decides the skeleton of built-in bodies; its frame is checked before
+  // the body is built.
   std::optional<SkeletonMotion> motion;
-  if (!options.motion.empty()) motion = ReadMotionFiles(options.motion);
+  if (!options.motion.empty()) {
+    motion = ReadMotionFiles(options.motion);
+    MARKERLESS_CHECK(options.frame >= 0 && options.frame < motion->motion.NumFrames(),
+                     "frame {} is outside the motion's {} frames (0-based)", options.frame,
+                     motion->motion.NumFrames());
+  }
   BodyModel body;
-  if (IsBuiltInSkinSpec(options.body)) {
-    const Skeleton skeleton = motion ? motion->skeleton
-                              : LoadSkeletonSpec(options.skeleton.empty() ? "humanoid"
-                                                                          : options.skeleton,
-                                                 options.source);
+  if (built_in) {
+    const Skeleton skeleton =
+        motion ? motion->skeleton
+               : LoadSkeletonSpec(options.skeleton.empty() ? "humanoid" : options.skeleton,
+                                  options.source);
     body = BuildBody(skeleton, options.body, options.source);
   } else {
     body = LoadBody(options.body);
+    MARKERLESS_CHECK(
+        body.skeleton.NumJoints() > 0 && body.skin.weights.NumVertices() == body.skin.NumVertices(),
+        "'{}' is a mesh without a skeleton and skin weights, not a body: build one "
+        "with `markerless body --skin {} --out BODY.glb`",
+        options.body, options.body);
   }
   Eigen::VectorXd frame = body.bind_frame;
   if (motion) {
     CheckSameSkeleton(body.skeleton, motion->skeleton);
-    MARKERLESS_CHECK(options.frame >= 0 && options.frame < motion->motion.NumFrames(),
-                     "frame {} is outside the motion's {} frames (0-based)", options.frame,
-                     motion->motion.NumFrames());
     frame = motion->motion.Frame(options.frame);
   }
   const SkinningModel model(body);
@@ -171,18 +210,16 @@ PoseResult PoseImpl(const PoseCommandOptions& options) {
     const double radius = 0.5 * (high - low).norm();
     const double horizontal_fov = 30.0 * std::numbers::pi / 180.0;
     const double smaller_fov =
-        2.0 * std::atan(std::tan(horizontal_fov / 2) * std::min(1.0, double(options.height) /
-                                                                          options.width));
+        2.0 * std::atan(std::tan(horizontal_fov / 2) *
+                        std::min(1.0, double(options.height) / options.width));
     const double distance = 1.05 * radius / std::sin(smaller_fov / 2);
-    const Eigen::Vector3d eye =
-        centre + distance * Eigen::Vector3d(0.0, 0.15, 1.0).normalized();
+    const Eigen::Vector3d eye = centre + distance * Eigen::Vector3d(0.0, 0.15, 1.0).normalized();
     const Camera camera = MakeLookAtCamera("front", options.width, options.height, horizontal_fov,
                                            eye, centre, Eigen::Vector3d::UnitY());
     picture = PaintMesh(camera, scratch.vertices, model.triangles(), paint, bones);
   } else {
-    MARKERLESS_CHECK(options.view == "front" || options.view == "side" || options.view == "top",
-                     "view '{}' is not front, side, top or camera", options.view);
-    picture = PaintMeshOrthographic(scratch.vertices, model.triangles(), options.view, paint, bones);
+    picture =
+        PaintMeshOrthographic(scratch.vertices, model.triangles(), options.view, paint, bones);
   }
   PoseResult result;
   result.num_vertices = model.NumVertices();
@@ -192,7 +229,13 @@ PoseResult PoseImpl(const PoseCommandOptions& options) {
   result.png_path = options.output_prefix;
   result.png_path += ".png";
   WriteObj(result.obj_path, scratch.vertices, model.triangles());
-  WritePng(result.png_path, picture);
+  try {
+    WritePng(result.png_path, picture);
+  } catch (...) {
+    std::error_code ignored;
+    std::filesystem::remove(result.obj_path, ignored);  // write both files or neither
+    throw;
+  }
   return result;
 }
 

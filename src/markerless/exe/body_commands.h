@@ -22,7 +22,8 @@ struct BodyCommandOptions {
 BodyModel BuildBodyImpl(const BodyCommandOptions& options);
 
 // A summary of any supported file (.asf, .amc with its skeleton, .bvh, .glb/.gltf bodies,
-// meshes): {"file", "kind", ...counts}. InvalidInputError for an unsupported extension.
+// meshes): {"file", "kind", ...counts}; a skeleton without a tracking layout has
+// "tracking_layout" (why) instead of "dof". InvalidInputError for an unsupported extension.
 nlohmann::json SummariseFile(const std::filesystem::path& path,
                              const std::filesystem::path& skeleton_for_amc = {});
 // The same summary as aligned "key: value" lines.
@@ -40,12 +41,14 @@ struct PoseCommandOptions {
   bool draw_skeleton = true;
   BodySourceOptions source;
 };
-// Poses the body and writes the OBJ and PNG; returns the posed vertices' bounding box height.
 struct PoseResult {
   int num_vertices = 0;
   int num_triangles = 0;
   std::filesystem::path obj_path, png_path;
 };
+// Poses the body and writes PREFIX.obj and PREFIX.png (both or, on an error, neither).
+// InvalidInputError for a frame outside the motion, a motion for another skeleton, a mesh that is
+// not a body, or --skeleton / --frame where they would have no effect.
 PoseResult PoseImpl(const PoseCommandOptions& options);
 
 }  // namespace markerless

@@ -5,9 +5,13 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "markerless/body/builtin_motion.h"
+#include "markerless/body/humanoid.h"
 #include "markerless/exe/commands.h"
 #include "markerless/image/image_io.h"
 #include "markerless/io/body_file.h"
+#include "markerless/io/body_source.h"
+#include "markerless/io/motion_io.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
 #include "markerless/util/testing.h"
@@ -124,6 +128,154 @@ TEST(DemoCommand, WritesAReportWithExactRoundTrips) {
   // Without --overwrite an existing report is kept and the command fails.
   EXPECT_THROW(RunDemo(static_cast<int>(argv.size()), argv.data()), InvalidInputError);
   EXPECT_TRUE(std::filesystem::exists(dir / "report/summary.json"));
+}
+
+// Writes the sample humanoid's built-in walk as PATH (.bvh) and returns PATH.
+std::filesystem::path WriteHumanoidWalk(const std::filesystem::path& path) {
+  const Skeleton skeleton = MakeSampleHumanoid();
+  WriteMotionFiles({path}, skeleton, MakeWalkMotion(skeleton));
+  return path;
+}
+
+TEST(BodySource, OnlyExactMakehumanSpecsAreBuiltIn) {
+  EXPECT_TRUE(IsBuiltInSkinSpec("makehuman"));
+  EXPECT_TRUE(IsBuiltInSkinSpec("makehuman:proxy741"));
+  EXPECT_TRUE(IsBuiltInSkinSpec("cylinders"));
+  // A body file whose name starts with "makehuman" is a file, not a spec.
+  EXPECT_FALSE(IsBuiltInSkinSpec("makehuman_s07.glb"));
+  EXPECT_FALSE(IsBuiltInSkinSpec("makehuman.glb"));
+}
+
+TEST(PoseCommand, BodyFileNamedMakehumanKeepsItsSkeleton) {
+  MARKERLESS_REQUIRE_SHARED_DATA();
+  const auto dir = testing::MakeTempDir();
+  BodyCommandOptions build;
+  build.skeleton = testing::SharedDataFile("cmu_asf_amc/07-walk.asf").string();
+  build.skin = "cylinders";
+  build.output = dir / "makehuman_s07.glb";
+  BuildBodyImpl(build);
+  std::filesystem::copy_file(build.output, dir / "s07.glb");
+  PoseCommandOptions options;
+  options.width = 64;
+  options.height = 64;
+  options.body = (dir / "makehuman_s07.glb").string();
+  options.output_prefix = dir / "a";
+  const PoseResult a = PoseImpl(options);
+  options.body = (dir / "s07.glb").string();
+  options.output_prefix = dir / "b";
+  const PoseResult b = PoseImpl(options);
+  // Both are the same body file, posed on its own (ASF) skeleton, not rebuilt on the humanoid.
+  EXPECT_EQ(ReadFileToString(a.obj_path), ReadFileToString(b.obj_path));
+}
+
+TEST(PoseCommand, FlagsThatWouldBeIgnoredAreErrors) {
+  const auto dir = testing::MakeTempDir();
+  BodyCommandOptions build;
+  build.output = dir / "body.glb";
+  BuildBodyImpl(build);
+  PoseCommandOptions options;
+  options.body = build.output.string();
+  options.output_prefix = dir / "pose";
+  options.skeleton = "humanoid";  // a body file has its own skeleton
+  EXPECT_THROW(PoseImpl(options), InvalidInputError);
+  options.skeleton.clear();
+  options.frame = 50;  // no motion: there is no frame 50
+  EXPECT_THROW(PoseImpl(options), InvalidInputError);
+  options.body = "cylinders";
+  options.frame = 0;
+  options.skeleton = "humanoid";
+  options.motion = {WriteHumanoidWalk(dir / "walk.bvh")};  // the motion gives the skeleton
+  EXPECT_THROW(PoseImpl(options), InvalidInputError);
+  EXPECT_FALSE(std::filesystem::exists(dir / "pose.obj"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "pose.png"));
+}
+
+TEST(PoseCommand, FrameIsCheckedBeforeTheBodyIsBuilt) {
+  const auto dir = testing::MakeTempDir();
+  PoseCommandOptions options;
+  options.body = "makehuman";  // would need --makehuman-dir: the frame error must come first
+  options.motion = {WriteHumanoidWalk(dir / "walk.bvh")};
+  options.frame = 100000;
+  options.output_prefix = dir / "pose";
+  try {
+    PoseImpl(options);
+    ADD_FAILURE() << "no error";
+  } catch (const InvalidInputError& error) {
+    EXPECT_NE(std::string(error.what()).find("outside the motion"), std::string::npos)
+        << error.what();
+  }
+}
+
+TEST(PoseCommand, PlainMeshIsNotABody) {
+  const auto dir = testing::MakeTempDir();
+  PoseCommandOptions options;
+  options.body = "cylinders";
+  options.width = 32;
+  options.height = 32;
+  options.output_prefix = dir / "mesh";
+  const PoseResult mesh = PoseImpl(options);
+  options.body = mesh.obj_path.string();
+  options.output_prefix = dir / "pose";
+  try {
+    PoseImpl(options);
+    ADD_FAILURE() << "no error";
+  } catch (const InvalidInputError& error) {
+    EXPECT_NE(std::string(error.what()).find("markerless body --skin"), std::string::npos)
+        << error.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "pose.obj"));
+}
+
+TEST(PoseCommand, FailedPictureLeavesNoObj) {
+  const auto dir = testing::MakeTempDir();
+  std::filesystem::create_directory(dir / "pose.png");  // PREFIX.png cannot be written
+  PoseCommandOptions options;
+  options.body = "cylinders";
+  options.width = 32;
+  options.height = 32;
+  options.output_prefix = dir / "pose";
+  // (file_util's rename lets a std::filesystem_error through here, not an IoError.)
+  EXPECT_ANY_THROW(PoseImpl(options));
+  EXPECT_FALSE(std::filesystem::exists(dir / "pose.obj"));
+}
+
+TEST(MotionFiles, FailedAmcTakesBackTheAsf) {
+  const auto dir = testing::MakeTempDir();
+  const Skeleton skeleton = MakeSampleHumanoid();
+  EXPECT_THROW(WriteMotionFiles({dir / "walk.asf", dir / "missing" / "walk.amc"}, skeleton,
+                                MakeWalkMotion(skeleton)),
+               IoError);
+  EXPECT_EQ(CountFiles(dir), 0);
+}
+
+TEST(InfoCommand, SummarisesSkeletonsWithoutATrackingLayout) {
+  const auto dir = testing::MakeTempDir();
+  {
+    std::ofstream out(dir / "arm.bvh");
+    out << "HIERARCHY\nROOT Base\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition "
+           "Zrotation Xrotation Yrotation\n JOINT Arm\n {\n  OFFSET 0 10 0\n  CHANNELS 3 "
+           "Zrotation Xrotation Yrotation\n  End Site\n  {\n   OFFSET 0 10 0\n  }\n }\n}\n"
+           "MOTION\nFrames: 2\nFrame Time: 0.0333333\n0 0 0 0 0 0 0 0 0\n0 0 0 0 0 0 10 0 0\n";
+  }
+  const nlohmann::json summary = SummariseFile(dir / "arm.bvh");
+  EXPECT_EQ(summary["joints"], 2);
+  EXPECT_EQ(summary["frames"], 2);
+  EXPECT_FALSE(summary.contains("dof"));
+  EXPECT_TRUE(summary.contains("tracking_layout"));
+}
+
+TEST(DemoCommand, RendersNoMorePicturesThanFrames) {
+  const auto dir = testing::MakeTempDir();
+  const std::string out = (dir / "report").string();
+  std::vector<std::string> args = {"markerless demo", "--out", out, "--seconds", "0.01",
+                                   "--pictures", "4"};
+  std::vector<char*> argv;
+  for (std::string& arg : args) argv.push_back(arg.data());
+  ASSERT_EQ(RunDemo(static_cast<int>(argv.size()), argv.data()), 0);
+  const nlohmann::json summary = nlohmann::json::parse(ReadFileToString(dir / "report/summary.json"));
+  const int frames = summary["motion"]["frames"].get<int>();
+  ASSERT_LT(frames, 4);
+  EXPECT_EQ(summary["pictures_per_body"].get<int>(), frames);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <numbers>
@@ -64,6 +65,14 @@ int RunDemoImpl(const DemoOptions& options) {
   staging += ".partial";
   fs::remove_all(staging);
   fs::create_directories(staging / "poses");
+  // Removes the staging folder on every exit; after the final rename it no longer exists.
+  struct StagingGuard {
+    fs::path path;
+    ~StagingGuard() {
+      std::error_code ignored;
+      fs::remove_all(path, ignored);
+    }
+  } staging_guard{staging};
 
   std::fprintf(stderr, "[1/4] skeleton and walk\n");
   const Skeleton skeleton = MakeSampleHumanoid();
@@ -97,7 +106,9 @@ int RunDemoImpl(const DemoOptions& options) {
 
   std::fprintf(stderr, "[4/4] pictures\n");
   const int tile_width = 320, tile_height = 400;
-  const int num_pictures = options.picture_frames;
+  // No more pictures than frames: a short walk would otherwise render (and write) one frame
+  // several times.
+  const int num_pictures = std::min(options.picture_frames, motion.NumFrames());
   RgbImage sheet(tile_width * num_pictures, tile_height * static_cast<int>(bodies.size()));
   ProgressBar progress("render", num_pictures * bodies.size());
   nlohmann::json body_summaries = nlohmann::json::array();
@@ -142,6 +153,7 @@ int RunDemoImpl(const DemoOptions& options) {
   nlohmann::json summary;
   summary["skeleton"] = {{"joints", skeleton.NumJoints()}, {"channels", skeleton.NumChannels()}};
   summary["motion"] = {{"frames", motion.NumFrames()}, {"frame_rate_hz", 1.0 / motion.frame_time}};
+  summary["pictures_per_body"] = num_pictures;
   summary["bodies"] = body_summaries;
   summary["round_trip_max_joint_error_mm"] = {{"bvh", bvh_error * 1e3},
                                               {"asf_amc", amc_error * 1e3}};

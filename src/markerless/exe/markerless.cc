@@ -14,11 +14,11 @@ namespace markerless {
 const std::vector<Command>& Commands() {
   static const std::vector<Command> kCommands = {
       {"demo", "Run the built-in demo on generated data (no external files needed)", RunDemo},
+      {"convert", "Convert motions between ASF/AMC and BVH", RunConvert},
       {"info", "Summarise a skeleton, motion, mesh or body file (--json for machines)", RunInfo},
       {"body", "Build a body model (skeleton + skinned mesh + DOF layout) as one glTF file", RunBody},
       {"pose", "Write a body posed at frame k of a motion as OBJ and PNG", RunPose},
       {"version", "Print the version and the libraries it was built with", RunVersion},
-      {"convert", "Convert motions between ASF/AMC and BVH", RunConvert},
   };
   return kCommands;
 }

@@ -23,7 +23,9 @@ Skeleton LoadSkeletonSpec(const std::string& spec, const BodySourceOptions& opti
 }
 
 bool IsBuiltInSkinSpec(const std::string& spec) {
-  return spec == "procedural" || spec == "cylinders" || spec.rfind("makehuman", 0) == 0;
+  // Exactly "makehuman" or "makehuman:PROXY": a file such as makehuman_s07.glb is a path.
+  return spec == "procedural" || spec == "cylinders" || spec == "makehuman" ||
+         spec.rfind("makehuman:", 0) == 0;
 }
 
 BodyModel BuildBody(const Skeleton& skeleton, const std::string& skin_spec,

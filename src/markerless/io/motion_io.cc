@@ -127,7 +127,17 @@ void WriteMotionFiles(const std::vector<std::filesystem::path>& outputs, const S
     if (!out.asf.empty()) WriteAsf(asf_text, writable.skeleton, options.asf_units);
     if (!out.amc.empty()) WriteAmc(amc_text, writable.skeleton, writable.motion, options.asf_units);
     if (!out.asf.empty()) WriteText(out.asf[0], asf_text.str());
-    if (!out.amc.empty()) WriteText(out.amc[0], amc_text.str());
+    if (!out.amc.empty()) {
+      try {
+        WriteText(out.amc[0], amc_text.str());
+      } catch (...) {
+        // The .amc could not be written (e.g. its folder is missing): take back the .asf, so
+        // that an error leaves no half of the pair behind.
+        std::error_code ignored;
+        if (!out.asf.empty()) std::filesystem::remove(out.asf[0], ignored);
+        throw;
+      }
+    }
     return;
   }
   MARKERLESS_THROW(InvalidInputError,

@@ -32,7 +32,11 @@ void WriteFileAtomically(const std::filesystem::path& path,
       out.flush();
       if (!out) MARKERLESS_THROW(IoError, "{}: write error", path.string());
     }
-    std::filesystem::rename(temporary, path);
+    std::error_code rename_error;
+    std::filesystem::rename(temporary, path, rename_error);
+    if (rename_error)
+      MARKERLESS_THROW(IoError, "{}: cannot replace the file: {}", path.string(),
+                       rename_error.message());
   } catch (...) {
     std::error_code ignored;
     std::filesystem::remove(temporary, ignored);

@@ -34,6 +34,18 @@ TEST(WriteFileAtomically, FailureLeavesExistingFileAndNoTemporary) {
   EXPECT_EQ(files, 1);
 }
 
+TEST(WriteFileAtomically, TargetThatIsAFolderIsAnIoErrorAndLeavesNoTemporary) {
+  const auto dir = testing::MakeTempDir();
+  std::filesystem::create_directories(dir / "taken" / "inside");
+  EXPECT_THROW(WriteFileAtomically(dir / "taken", [](std::ostream& out) { out << "x"; }), IoError);
+  int entries = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    (void)entry;
+    ++entries;
+  }
+  EXPECT_EQ(entries, 1);
+}
+
 TEST(ReadFileToString, MissingFileNamesPath) {
   try {
     ReadFileToString("/nonexistent/dir/file.bvh");
