@@ -6,6 +6,7 @@
 
 #include "markerless/body/body_builders.h"
 #include "markerless/body/humanoid.h"
+#include "markerless/body/mesh_normals.h"
 #include "markerless/body/skinning.h"
 #include "markerless/util/error.h"
 
@@ -52,6 +53,30 @@ TEST(SkinWeights, PruneNeedsAtLeastOneInfluence) {
   ASSERT_EQ(weights.offsets, (std::vector<int>{0, 2}));
   EXPECT_EQ(weights.joints, (std::vector<int>{0, 1}));
   EXPECT_FLOAT_EQ(weights.weights[0] + weights.weights[1], 0.8f);  // not renormalised
+}
+
+}  // namespace
+}  // namespace markerless
+
+namespace markerless {
+namespace {
+
+TEST(AreaWeightedVertexNormalSums, SumsTwiceTheAreaTimesTheOutwardNormal) {
+  // A unit square in the z = 0 plane, two counter-clockwise triangles seen from +Z, and one
+  // vertex no triangle uses.
+  const std::vector<Eigen::Vector3f> vertices = {
+      {0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {5, 5, 5}};
+  const std::vector<Eigen::Vector3i> triangles = {{0, 1, 2}, {0, 2, 3}};
+  const std::vector<Eigen::Vector3d> sums = AreaWeightedVertexNormalSums(vertices, triangles);
+  ASSERT_EQ(sums.size(), 5u);
+  EXPECT_TRUE(sums[0].isApprox(Eigen::Vector3d(0, 0, 2)));  // both triangles
+  EXPECT_TRUE(sums[1].isApprox(Eigen::Vector3d(0, 0, 1)));
+  EXPECT_TRUE(sums[3].isApprox(Eigen::Vector3d(0, 0, 1)));
+  EXPECT_EQ(sums[4], Eigen::Vector3d::Zero());
+  // Double vertices give the same sums.
+  std::vector<Eigen::Vector3d> doubles;
+  for (const Eigen::Vector3f& v : vertices) doubles.push_back(v.cast<double>());
+  EXPECT_EQ(AreaWeightedVertexNormalSums(doubles, triangles), sums);
 }
 
 }  // namespace

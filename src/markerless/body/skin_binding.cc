@@ -9,6 +9,7 @@
 #include "markerless/body/dof_layout.h"
 #include "markerless/body/joint_map.h"
 #include "markerless/body/kinematics.h"
+#include "markerless/body/mesh_normals.h"
 #include "markerless/geometry/rotation.h"
 #include "markerless/util/error.h"
 
@@ -352,12 +353,7 @@ void AssignWeightsByDistance(const Skeleton& skeleton, const Eigen::Ref<const Ei
   // Area-weighted vertex normals.
   std::vector<Eigen::Vector3d> normals(nv, Eigen::Vector3d::Zero());
   if (options.use_normals) {
-    for (const Eigen::Vector3i& t : skin->triangles) {
-      const Eigen::Vector3d a = skin->vertices[t[0]].cast<double>();
-      const Eigen::Vector3d n =
-          (skin->vertices[t[1]].cast<double>() - a).cross(skin->vertices[t[2]].cast<double>() - a);
-      for (int k = 0; k < 3; ++k) normals[t[k]] += n;
-    }
+    normals = AreaWeightedVertexNormalSums(skin->vertices, skin->triangles);
     for (Eigen::Vector3d& n : normals)
       if (n.norm() > 0.0) n.normalize();
   }

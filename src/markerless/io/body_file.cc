@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "markerless/body/kinematics.h"
+#include "markerless/body/mesh_normals.h"
 #include "markerless/io/mesh_io.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
@@ -196,13 +197,8 @@ void BuildGltf(const BodyModel& body, Json* doc, std::string* bin) {
   std::string positions, normals_bytes;
   Eigen::Vector3f lower = Eigen::Vector3f::Constant(std::numeric_limits<float>::max());
   Eigen::Vector3f upper = -lower;
-  std::vector<Eigen::Vector3d> normals(num_vertices, Eigen::Vector3d::Zero());
-  for (const Eigen::Vector3i& t : skin.triangles) {
-    const Eigen::Vector3d a = skin.vertices[t[0]].cast<double>();
-    const Eigen::Vector3d n =
-        (skin.vertices[t[1]].cast<double>() - a).cross(skin.vertices[t[2]].cast<double>() - a);
-    for (int k = 0; k < 3; ++k) normals[t[k]] += n;
-  }
+  const std::vector<Eigen::Vector3d> normals =
+      AreaWeightedVertexNormalSums(skin.vertices, skin.triangles);
   for (int v = 0; v < num_vertices; ++v) {
     const Eigen::Vector3f& p = skin.vertices[v];
     lower = lower.cwiseMin(p);

@@ -5,6 +5,7 @@
 #include <limits>
 #include <numbers>
 
+#include "markerless/body/mesh_normals.h"
 #include "markerless/render/triangle_rasterizer.h"
 #include "markerless/util/error.h"
 
@@ -136,18 +137,6 @@ void CheckOptions(const PaintOptions& options) {
   if (!options.Check(&problem)) MARKERLESS_THROW(InvalidInputError, "PaintOptions: {}", problem);
 }
 
-// Area-weighted vertex normals (sum of the adjacent faces' cross products), unnormalised.
-std::vector<Eigen::Vector3d> VertexNormals(const std::vector<Eigen::Vector3d>& vertices,
-                                           const std::vector<Eigen::Vector3i>& triangles) {
-  std::vector<Eigen::Vector3d> normals(vertices.size(), Eigen::Vector3d::Zero());
-  for (const Eigen::Vector3i& tri : triangles) {
-    const Eigen::Vector3d face =
-        (vertices[tri[1]] - vertices[tri[0]]).cross(vertices[tri[2]] - vertices[tri[0]]);
-    for (int k = 0; k < 3; ++k) normals[tri[k]] += face;
-  }
-  return normals;
-}
-
 // Z-buffered rasterisation of the mesh, whose vertices are given in the view frame.
 MeshRaster RasterizeInView(const View& view, const std::vector<Eigen::Vector3d>& vertices,
                            const std::vector<Eigen::Vector3i>& triangles, bool smooth) {
@@ -158,7 +147,7 @@ MeshRaster RasterizeInView(const View& view, const std::vector<Eigen::Vector3d>&
   raster.back_facing.assign(triangles.size(), 0);
   std::vector<double> z_buffer(raster.depth.NumPixels(), std::numeric_limits<double>::infinity());
   const std::vector<Eigen::Vector3d> vertex_normals =
-      smooth ? VertexNormals(vertices, triangles) : std::vector<Eigen::Vector3d>();
+      smooth ? AreaWeightedVertexNormalSums(vertices, triangles) : std::vector<Eigen::Vector3d>();
 
   std::vector<ClipVertex> polygon, clipped;
   std::vector<Eigen::Vector2d> pixels;
