@@ -17,8 +17,9 @@ endif()
 
 # OpenCV: Debian splits it into per-module -dev packages that ship no CMake config,
 # so the few modules we use are found directly and wrapped as imported targets.
+# `video` is linked only by the segmentation benchmark (OpenCV's MOG2, the comparison peer).
 find_path(OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
-foreach(module core imgproc imgcodecs videoio calib3d)
+foreach(module core imgproc imgcodecs videoio calib3d video)
   find_library(OPENCV_${module}_LIBRARY NAMES opencv_${module} REQUIRED)
   add_library(opencv::${module} UNKNOWN IMPORTED)
   set_target_properties(opencv::${module} PROPERTIES

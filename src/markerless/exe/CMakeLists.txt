@@ -6,9 +6,11 @@ add_library(markerless_commands STATIC
   body_command.cc
   info_command.cc
   pose_command.cc
-  demo_command.cc)
+  demo_command.cc
+  synth_command.cc
+  segment_command.cc)
 target_link_libraries(markerless_commands
-  PUBLIC markerless_io markerless_render markerless_camera markerless_image markerless_body
+  PUBLIC markerless_synth markerless_segment markerless_io markerless_render markerless_camera markerless_image markerless_body
     markerless_util
   PRIVATE CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 
@@ -18,3 +20,5 @@ set_target_properties(markerless PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_
 
 markerless_add_test(exe convert_command_test SOURCES convert_command_test.cc LINK markerless_commands)
 markerless_add_test(exe body_commands_test SOURCES body_commands_test.cc LINK markerless_commands nlohmann_json::nlohmann_json)
+markerless_add_test(exe synth_command_test SOURCES synth_command_test.cc LINK markerless_commands)
+markerless_add_test(exe segment_command_test SOURCES segment_command_test.cc LINK markerless_commands markerless_body)

@@ -17,6 +17,8 @@
 #include "markerless/io/asf_amc.h"
 #include "markerless/io/body_file.h"
 #include "markerless/io/bvh.h"
+#include "markerless/io/calibration_io.h"
+#include "markerless/io/capture.h"
 #include "markerless/io/mesh_io.h"
 #include "markerless/io/motion_io.h"
 #include "markerless/render/mesh_painter.h"
@@ -63,6 +65,54 @@ void AddTrackingDof(const Skeleton& skeleton, nlohmann::json* json) {
   }
 }
 
+// One line per camera: "name WxH fx=.. centre=(x, y, z) m".
+nlohmann::json CameraLines(const Rig& rig) {
+  nlohmann::json lines = nlohmann::json::array();
+  for (const Camera& camera : rig.cameras) {
+    const Eigen::Vector3d centre = camera.CentreInWorld();
+    lines.push_back(fmt::format("{} {}x{} fx={:.1f} fy={:.1f} distortion={} centre=({:.3f}, {:.3f}, {:.3f}) m",
+                                camera.name, camera.width, camera.height, camera.fx, camera.fy,
+                                camera.HasDistortion() ? "yes" : "no", centre.x(), centre.y(),
+                                centre.z()));
+  }
+  return lines;
+}
+
+nlohmann::json CaptureSummary(const std::filesystem::path& dir) {
+  const Capture capture = Capture::Open(dir);
+  const CaptureManifest& manifest = capture.manifest();
+  nlohmann::json json;
+  json["kind"] = "capture";
+  json["frames"] = capture.NumFrames();
+  json["frame_rate_hz"] = manifest.frame_rate_hz;
+  json["frames_stored_as"] = manifest.frames.kind;
+  json["background_frames"] = capture.NumBackgroundFrames();
+  json["background_periods"] = manifest.background_periods;
+  json["world_up"] = fmt::format("({}, {}, {})", manifest.world_up.x(), manifest.world_up.y(),
+                                 manifest.world_up.z());
+  json["cameras"] = CameraLines(capture.rig());
+  nlohmann::json truth = nlohmann::json::array();
+  if (!manifest.ground_truth_motion.empty()) truth.push_back("motion");
+  if (!manifest.ground_truth_joints.empty()) truth.push_back("joints");
+  if (capture.HasGroundTruthMasks()) truth.push_back("masks");
+  json["ground_truth"] = truth;
+  json["segmentation_masks"] = manifest.masks.present();
+  for (const char* key : {"tool", "seed", "motion", "body", "rig"}) {
+    const auto it = manifest.provenance.find(key);
+    if (it != manifest.provenance.end()) json[std::string("source_") + key] = it->second;
+  }
+  return json;
+}
+
+bool IsCalibrationPath(const std::filesystem::path& path) {
+  try {
+    DetectCalibrationFormat(path, /*for_writing=*/false);
+    return true;
+  } catch (const InvalidInputError&) {
+    return false;
+  }
+}
+
 }  // namespace
 
 BodyModel BuildBodyImpl(const BodyCommandOptions& options) {
@@ -80,7 +130,17 @@ nlohmann::json SummariseFile(const std::filesystem::path& path,
                              const std::filesystem::path& skeleton_for_amc) {
   const std::string extension = LowerExtension(path);
   nlohmann::json json;
-  if (extension == ".asf") {
+  const bool is_capture =
+      (std::filesystem::is_directory(path) && std::filesystem::exists(path / std::filesystem::path(kCaptureManifestFile))) ||
+      path.filename() == std::filesystem::path(kCaptureManifestFile);
+  if (is_capture) {
+    json = CaptureSummary(std::filesystem::is_directory(path) ? path : path.parent_path());
+  } else if (IsCalibrationPath(path)) {
+    const CalibrationFormat format = DetectCalibrationFormat(path, /*for_writing=*/false);
+    const Rig rig = ReadCalibration(path, format);
+    json["kind"] = fmt::format("calibration ({})", CalibrationFormatName(format));
+    json["cameras"] = CameraLines(rig);
+  } else if (extension == ".asf") {
     const AsfData asf = ReadAsf(path);
     json = SkeletonSummary(asf.skeleton);
     json["kind"] = "ASF skeleton";
@@ -121,7 +181,9 @@ nlohmann::json SummariseFile(const std::filesystem::path& path,
   } else {
     MARKERLESS_THROW(
         InvalidInputError,
-        "{}: unsupported file type '{}' (known: .asf .amc .bvh .glb .gltf .obj .fbx .dae)",
+        "{}: unsupported file type '{}' (known: .asf .amc .bvh .glb .gltf .obj .fbx .dae, "
+        "calibration files .yml .yaml .json .toml .qca.txt or an EasyMocap folder, a capture "
+        "folder with capture.json)",
         path.string(), extension);
   }
   json["file"] = path.string();
@@ -133,11 +195,16 @@ std::string FormatSummary(const nlohmann::json& summary) {
   // "file" and "kind" first, then the rest in key order.
   for (const char* key : {"file", "kind"})
     if (summary.contains(key))
-      text += fmt::format("{:>16}: {}\n", key, summary[key].get<std::string>());
+      text += fmt::format("{:>18}: {}\n", key, summary[key].get<std::string>());
   for (const auto& [key, value] : summary.items()) {
     if (key == "file" || key == "kind") continue;
+    if (value.is_array() && !value.empty() && value[0].is_string()) {  // one item per line
+      for (std::size_t i = 0; i < value.size(); ++i)
+        text += fmt::format("{:>18}: {}\n", i == 0 ? key : "", value[i].get<std::string>());
+      continue;
+    }
     const std::string shown = value.is_string() ? value.get<std::string>() : value.dump();
-    text += fmt::format("{:>16}: {}\n", key, shown);
+    text += fmt::format("{:>18}: {}\n", key, shown);
   }
   return text;
 }

@@ -11,6 +11,8 @@
 #include "markerless/image/image_io.h"
 #include "markerless/io/body_file.h"
 #include "markerless/io/body_source.h"
+#include "markerless/io/calibration_io.h"
+#include "markerless/camera/rig.h"
 #include "markerless/io/motion_io.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
@@ -276,6 +278,40 @@ TEST(DemoCommand, RendersNoMorePicturesThanFrames) {
   const int frames = summary["motion"]["frames"].get<int>();
   ASSERT_LT(frames, 4);
   EXPECT_EQ(summary["pictures_per_body"].get<int>(), frames);
+}
+
+TEST(InfoCommand, SummarisesCalibrationFilesInEveryFormat) {
+  const auto dir = testing::MakeTempDir();
+  const Rig rig = MakePresetRig("ring:3", 320, 240);
+  for (const char* name : {"rig.yml", "rig.json", "rig.toml", "easymocap"}) {
+    WriteCalibration(dir / name, rig);
+    const nlohmann::json summary = SummariseFile(dir / name);
+    EXPECT_EQ(summary["kind"].get<std::string>().rfind("calibration (", 0), 0u) << name;
+    ASSERT_EQ(summary["cameras"].size(), 3u) << name;
+    EXPECT_NE(summary["cameras"][1].get<std::string>().find("cam2 320x240"), std::string::npos);
+    EXPECT_NE(FormatSummary(summary).find("cam3 320x240"), std::string::npos);
+  }
+}
+
+TEST(InfoCommand, SummarisesTheRealQualisysCalibration) {
+  MARKERLESS_REQUIRE_SHARED_DATA();
+  const nlohmann::json summary =
+      SummariseFile(testing::SharedDataFile("pose2sim_demo/single/calibration/Calib.qca.txt"));
+  EXPECT_EQ(summary["kind"], "calibration (qualisys)");
+  ASSERT_EQ(summary["cameras"].size(), 4u);
+  EXPECT_NE(summary["cameras"][0].get<std::string>().find("cam01 1088x1920"), std::string::npos);
+}
+
+TEST(InfoCommand, NamesWhatItCannotSummarise) {
+  const auto dir = testing::MakeTempDir();
+  std::ofstream(dir / "notes.xyz") << "hello";
+  try {
+    SummariseFile(dir / "notes.xyz");
+    FAIL() << "expected an error";
+  } catch (const InvalidInputError& error) {
+    EXPECT_NE(std::string(error.what()).find("notes.xyz"), std::string::npos);
+    EXPECT_NE(std::string(error.what()).find("capture"), std::string::npos);
+  }
 }
 
 }  // namespace

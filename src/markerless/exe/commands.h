@@ -23,5 +23,7 @@ int RunInfo(int argc, char** argv);
 int RunBody(int argc, char** argv);
 int RunPose(int argc, char** argv);
 int RunConvert(int argc, char** argv);
+int RunSynth(int argc, char** argv);
+int RunSegment(int argc, char** argv);
 
 }  // namespace markerless

@@ -18,15 +18,19 @@
 #include "markerless/body/kinematics.h"
 #include "markerless/body/skinning.h"
 #include "markerless/body/tracking_layout.h"
+#include "markerless/camera/rig.h"
 #include "markerless/camera/camera.h"
 #include "markerless/exe/commands.h"
+#include "markerless/exe/synth_command.h"
 #include "markerless/image/image_io.h"
 #include "markerless/io/body_file.h"
 #include "markerless/io/mesh_io.h"
 #include "markerless/io/motion_io.h"
 #include "markerless/render/mesh_painter.h"
+#include "markerless/synth/capture_synthesizer.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
+#include "markerless/util/staged_directory.h"
 #include "markerless/util/progress.h"
 #include "markerless/util/timer.h"
 
@@ -39,6 +43,8 @@ struct DemoOptions {
   bool overwrite = false;                            // replace an existing report folder
   double seconds = 2.0;                              // length of the walk
   int picture_frames = 4;                            // frames rendered per body
+  std::string capture_size = "320x240";              // camera images of the synthetic capture
+  std::uint64_t seed = 1;                            // seed of the synthetic capture
 };
 
 // Copies `tile` into `sheet` with its top-left corner at (x0, y0).
@@ -56,32 +62,20 @@ int RunDemoImpl(const DemoOptions& options) {
                    options.seconds);
   MARKERLESS_CHECK(options.picture_frames >= 1 && options.picture_frames <= 12,
                    "--pictures {} is not in 1..12", options.picture_frames);
-  if (fs::exists(options.output) && !options.overwrite)
-    MARKERLESS_THROW(InvalidInputError, "{} exists; pass --overwrite to replace it",
-                     options.output.string());
   // Everything is written into a temporary folder that replaces the report at the end, so a
   // failure leaves no half-written report.
-  fs::path staging = options.output;
-  staging += ".partial";
-  fs::remove_all(staging);
+  StagedDirectory output(options.output, options.overwrite);
+  const fs::path& staging = output.staging();
   fs::create_directories(staging / "poses");
-  // Removes the staging folder on every exit; after the final rename it no longer exists.
-  struct StagingGuard {
-    fs::path path;
-    ~StagingGuard() {
-      std::error_code ignored;
-      fs::remove_all(path, ignored);
-    }
-  } staging_guard{staging};
 
-  std::fprintf(stderr, "[1/4] skeleton and walk\n");
+  std::fprintf(stderr, "[1/5] skeleton and walk\n");
   const Skeleton skeleton = MakeSampleHumanoid();
   WalkMotionOptions walk;
   walk.duration_s = options.seconds;
   walk.path_radius_m = 1.0;
   const Motion motion = MakeWalkMotion(skeleton, walk);
 
-  std::fprintf(stderr, "[2/4] bodies\n");
+  std::fprintf(stderr, "[2/5] bodies\n");
   struct NamedBody {
     std::string name;
     BodyModel body;
@@ -94,7 +88,7 @@ int RunDemoImpl(const DemoOptions& options) {
     SaveBody(staging / ("body_" + named.name + ".glb"), named.body);
   }
 
-  std::fprintf(stderr, "[3/4] motion files and round trip\n");
+  std::fprintf(stderr, "[3/5] motion files and round trip\n");
   WriteMotionFiles({staging / "walk.bvh"}, skeleton, motion);
   WriteMotionFiles({staging / "walk.asf", staging / "walk.amc"}, skeleton, motion);
   const SkeletonMotion from_bvh = ReadMotionFiles({staging / "walk.bvh"});
@@ -104,7 +98,7 @@ int RunDemoImpl(const DemoOptions& options) {
   const double amc_error =
       MaxJointPositionDifference(skeleton, motion, from_amc.skeleton, from_amc.motion);
 
-  std::fprintf(stderr, "[4/4] pictures\n");
+  std::fprintf(stderr, "[4/5] pictures\n");
   const int tile_width = 320, tile_height = 400;
   // No more pictures than frames: a short walk would otherwise render (and write) one frame
   // several times.
@@ -150,7 +144,26 @@ int RunDemoImpl(const DemoOptions& options) {
   progress.Finish();
   WritePng(staging / "contact_sheet.png", sheet);
 
+  std::fprintf(stderr, "[5/5] synthetic 4-camera capture\n");
+  // A capture with exact ground truth (docs/CAPTURE_FORMAT.md): the procedural body walking in a
+  // textured room seen by a 4-camera ring, background-only frames in 3 periods, noise, shadows.
+  SynthOptions synth;
+  synth.seed = options.seed;
+  synth.background_frames_per_period = 10;
+  synth.threads = 0;
+  const auto [capture_width, capture_height] = ParseImageSize(options.capture_size);
+  const Rig rig = MakePresetRig("ring:4", capture_width, capture_height);
+  const SynthSummary capture = SynthesizeCapture(
+      skeleton, motion, bodies[0].body, rig, synth, staging / "capture",
+      [](int done, int total) { std::fprintf(stderr, "\r  capture %d/%d images", done, total); });
+  std::fprintf(stderr, "\n");
+
   nlohmann::json summary;
+  summary["capture"] = {{"folder", "capture"},
+                        {"cameras", capture.cameras},
+                        {"frames", capture.frames},
+                        {"background_frames_per_camera", capture.background_frames},
+                        {"ground_truth_joints_inside_masks", capture.mask_joint_hit_rate}};
   summary["skeleton"] = {{"joints", skeleton.NumJoints()}, {"channels", skeleton.NumChannels()}};
   summary["motion"] = {{"frames", motion.NumFrames()}, {"frame_rate_hz", 1.0 / motion.frame_time}};
   summary["pictures_per_body"] = num_pictures;
@@ -161,15 +174,16 @@ int RunDemoImpl(const DemoOptions& options) {
   WriteFileAtomically(staging / "summary.json",
                       [&](std::ostream& out) { out << summary.dump(2) << "\n"; });
 
-  if (fs::exists(options.output)) fs::remove_all(options.output);
-  fs::rename(staging, options.output);
+  output.Commit();
   std::printf(
       "demo: %d-joint humanoid, %d-frame walk, bodies: procedural %d / cylinders %d vertices, "
-      "tracking state %d DOF; BVH and ASF/AMC round trips within %.4f / %.4f mm; %.1f s.\n"
-      "Look at %s/contact_sheet.png (and summary.json, poses/, body_*.glb, walk.*)\n",
+      "tracking state %d DOF; BVH and ASF/AMC round trips within %.4f / %.4f mm; capture of %d "
+      "frames x %d cameras, %.1f%% of ground-truth joints inside their masks; %.1f s.\n"
+      "Look at %s/contact_sheet.png (and summary.json, poses/, body_*.glb, walk.*, capture/)\n",
       skeleton.NumJoints(), motion.NumFrames(), bodies[0].body.skin.NumVertices(),
       bodies[1].body.skin.NumVertices(), bodies[0].body.layout.Size(), bvh_error * 1e3,
-      amc_error * 1e3, timer.ElapsedSeconds(), options.output.string().c_str());
+      amc_error * 1e3, capture.frames, capture.cameras, 100.0 * capture.mask_joint_hit_rate,
+      timer.ElapsedSeconds(), options.output.string().c_str());
   return 0;
 }
 
@@ -178,8 +192,8 @@ int RunDemoImpl(const DemoOptions& options) {
 int RunDemo(int argc, char** argv) {
   CLI::App app(
       "Run the built-in demo: no external files needed. Builds a humanoid, a walk, the procedural "
-      "and cylinder bodies, writes them as glTF/BVH/ASF+AMC, checks the round trip and renders "
-      "pictures into a report folder.",
+      "and cylinder bodies, writes them as glTF/BVH/ASF+AMC, checks the round trip, renders "
+      "pictures and synthesises a 4-camera capture with ground truth into a report folder.",
       "markerless demo");
   DemoOptions options;
   app.add_option("--out,-o", options.output, "Report folder")->capture_default_str();
@@ -187,6 +201,10 @@ int RunDemo(int argc, char** argv) {
   app.add_option("--seconds", options.seconds, "Length of the walk [s]")->capture_default_str();
   app.add_option("--pictures", options.picture_frames, "Frames rendered per body")
       ->capture_default_str();
+  app.add_option("--capture-size", options.capture_size,
+                 "Image size WIDTHxHEIGHT of the synthetic capture's cameras")
+      ->capture_default_str();
+  app.add_option("--seed", options.seed, "Seed of the synthetic capture")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   return RunDemoImpl(options);
 }

@@ -10,13 +10,15 @@ namespace markerless {
 
 int RunInfo(int argc, char** argv) {
   CLI::App app(
-      "Print a summary of a skeleton, motion, mesh or body file: joints, channels, tracking DOF, "
-      "frames, vertices, triangles. Supported: .asf, .amc (with --skeleton), .bvh, .glb/.gltf, "
-      ".obj, .fbx, .dae.",
+      "Print a summary of a skeleton, motion, mesh, body, calibration file or capture: joints, "
+      "channels, tracking DOF, frames, vertices, triangles, cameras. Supported: .asf, .amc (with "
+      "--skeleton), .bvh, .glb/.gltf, .obj, .fbx, .dae; calibrations .yml/.yaml/.json (OpenCV), "
+      ".toml (Pose2Sim), .qca.txt (Qualisys), an EasyMocap folder (intri.yml + extri.yml); a "
+      "capture folder (capture.json, docs/CAPTURE_FORMAT.md), which is validated.",
       "markerless info");
   std::filesystem::path file, skeleton;
   bool json = false;
-  app.add_option("file", file, "The file to summarise")->required();
+  app.add_option("file", file, "The file or folder to summarise")->required();
   app.add_option("--skeleton", skeleton, "The ASF skeleton of an AMC motion");
   app.add_flag("--json", json, "Print one JSON object instead of text");
   CLI11_PARSE(app, argc, argv);

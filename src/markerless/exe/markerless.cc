@@ -18,6 +18,8 @@ const std::vector<Command>& Commands() {
       {"info", "Summarise a skeleton, motion, mesh or body file (--json for machines)", RunInfo},
       {"body", "Build a body model (skeleton + skinned mesh + DOF layout) as one glTF file", RunBody},
       {"pose", "Write a body posed at frame k of a motion as OBJ and PNG", RunPose},
+      {"synth", "Write a synthetic multi-view capture with ground truth from a motion", RunSynth},
+      {"segment", "Segment a capture into foreground masks (static Gaussian mixture); --eval", RunSegment},
       {"version", "Print the version and the libraries it was built with", RunVersion},
   };
   return kCommands;

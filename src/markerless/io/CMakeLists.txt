@@ -9,8 +9,12 @@ markerless_add_library(io
     mesh_io.cc
     body_file.cc
     body_source.cc
-  PUBLIC_LINK markerless_body
-  PRIVATE_LINK nlohmann_json::nlohmann_json assimp::assimp)
+    trc.cc
+    toml_reader.cc
+    calibration_io.cc
+    capture.cc
+  PUBLIC_LINK markerless_body markerless_camera markerless_image
+  PRIVATE_LINK nlohmann_json::nlohmann_json assimp::assimp opencv::core)
 
 markerless_add_test(io text_reader_test SOURCES text_reader_test.cc LINK markerless_io)
 markerless_add_test(io mesh_io_test SOURCES mesh_io_test.cc LINK markerless_io)
@@ -19,3 +23,7 @@ markerless_add_test(io bvh_test SOURCES bvh_test.cc LINK markerless_io)
 markerless_add_test(io motion_io_test SOURCES motion_io_test.cc LINK markerless_io)
 markerless_add_test(io asf_amc_test SOURCES asf_amc_test.cc LINK markerless_io)
 markerless_add_test(io makehuman_test SOURCES makehuman_test.cc LINK markerless_io)
+markerless_add_test(io trc_test SOURCES trc_test.cc LINK markerless_io)
+markerless_add_test(io toml_reader_test SOURCES toml_reader_test.cc LINK markerless_io)
+markerless_add_test(io calibration_io_test SOURCES calibration_io_test.cc LINK markerless_io opencv::calib3d opencv::core)
+markerless_add_test(io capture_test SOURCES capture_test.cc LINK markerless_io)

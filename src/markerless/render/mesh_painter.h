@@ -17,6 +17,8 @@
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <memory>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -66,9 +68,36 @@ struct MeshRaster {
   int CountCovered() const;               // pixels with a triangle
 };
 
-// Rasterises the mesh through the camera (z-buffer on camera depth, near-plane clipping).
-// Throws InvalidInputError for a bad camera, options, a triangle index out of range or a
-// vertex that is not finite.
+// Working memory of RasterizeMesh, owned by the caller and reused from call to call (it grows,
+// never shrinks). Its contents are internal; one scratch serves one call at a time (keep one
+// per thread).
+class MeshRasterScratch {
+ public:
+  struct Buffers;  // defined in mesh_painter.cc
+  MeshRasterScratch();
+  ~MeshRasterScratch();
+  MeshRasterScratch(MeshRasterScratch&&) noexcept;
+  MeshRasterScratch& operator=(MeshRasterScratch&&) noexcept;
+  Buffers& buffers() { return *buffers_; }
+
+ private:
+  std::unique_ptr<Buffers> buffers_;
+};
+
+// Rasterises the mesh through the camera (z-buffer on camera depth, near-plane clipping) into
+// *raster, which is resized to camera.width x camera.height and overwritten entirely (its old
+// contents do not matter). After one call at a given image size and mesh size, later calls with
+// the same raster and scratch allocate nothing. Per-pixel normals are computed once per covered
+// pixel, from the triangle that won the z-test. Throws InvalidInputError for a bad camera,
+// options, a triangle index out of range or a vertex that is not finite (*raster is then
+// unspecified).
+void RasterizeMesh(const Camera& camera, std::span<const Eigen::Vector3f> vertices,
+                   std::span<const Eigen::Vector3i> triangles, const PaintOptions& options,
+                   MeshRaster* raster, MeshRasterScratch* scratch);
+
+// The same into a new raster (about 6 MB at 640x480, allocated per call), with a scratch kept
+// per thread by mesh_painter.cc (about 36 bytes per pixel of the largest image rasterised on
+// the thread): for pictures and tests, not per frame.
 MeshRaster RasterizeMesh(const Camera& camera, const std::vector<Eigen::Vector3f>& vertices,
                          const std::vector<Eigen::Vector3i>& triangles,
                          const PaintOptions& options = {});

@@ -3,15 +3,41 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
+#include <memory>
+#include <new>
+#include <string>
 #include <numbers>
 
+#include "markerless/body/body_builders.h"
 #include "markerless/body/humanoid.h"
+#include "markerless/body/skinning.h"
 #include "markerless/geometry/rotation.h"
 #include "markerless/image/image_io.h"
 #include "markerless/util/error.h"
 #include "markerless/util/random.h"
 #include "markerless/util/testing.h"
+
+// Heap allocations through operator new, counted while g_count_allocations is set (for the
+// no-allocation test). Not replaced under sanitizers, which have their own.
+namespace {
+bool g_count_allocations = false;
+std::size_t g_allocations = 0;
+}  // namespace
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define MARKERLESS_COUNTS_ALLOCATIONS 0
+#else
+#define MARKERLESS_COUNTS_ALLOCATIONS 1
+void* operator new(std::size_t size) {
+  if (g_count_allocations) ++g_allocations;
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+// noinline: GCC warns about free() of operator new's pointers where it inlines these.
+__attribute__((noinline)) void operator delete(void* p) noexcept { std::free(p); }
+__attribute__((noinline)) void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#endif
 
 namespace markerless {
 namespace {
@@ -570,6 +596,157 @@ TEST(MeshPainter, WritesAPreviewOfAPosedBody) {
   WritePng(path, all);
   EXPECT_EQ(ReadImageRgb(path), all);
   std::printf("preview: %s\n", path.string().c_str());
+}
+
+
+// A posed procedural body (~10.7k vertices) of the sample humanoid; pose 0 is the rest pose.
+Mesh PosedProceduralBody(int pose) {
+  static const SkinningModel* model = new SkinningModel(MakeProceduralBody(MakeSampleHumanoid()));
+  SkinningScratch scratch(*model);
+  RandomStream random(7, pose);
+  PoseSkin(*model,
+           pose == 0 ? model->skeleton().RestFrame()
+                     : RandomFrameWithinLimits(model->skeleton(), &random, 0.5),
+           &scratch);
+  return {scratch.vertices, model->triangles()};
+}
+
+Eigen::Vector3d Centroid(const Mesh& mesh) {
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3f& v : mesh.vertices) centroid += v.cast<double>();
+  return centroid / static_cast<double>(mesh.vertices.size());
+}
+
+void ExpectSameRaster(const MeshRaster& actual, const MeshRaster& expected,
+                      const std::string& what) {
+  SCOPED_TRACE(what);
+  EXPECT_TRUE(actual.depth == expected.depth);  // bit for bit (infinity where empty)
+  EXPECT_TRUE(actual.triangle == expected.triangle);
+  EXPECT_TRUE(actual.normal == expected.normal);
+  EXPECT_EQ(actual.back_facing, expected.back_facing);
+  EXPECT_TRUE(actual.depth.IsConsistent() && actual.triangle.IsConsistent() &&
+              actual.normal.IsConsistent());
+}
+
+// One raster and scratch reused through cameras of different sizes, distortion, clipping
+// (a camera close to the body and one inside it), options and poses, with a failed call in
+// between, gives bit for bit what a fresh raster and scratch give, and what the
+// value-returning function gives.
+TEST(MeshPainter, ReusedRasterAndScratchMatchFreshOnes) {
+  struct Case {
+    std::string name;
+    Camera camera;
+    int pose = 0;
+    bool smooth = true;
+    double near_m = 0.01;
+  };
+  std::vector<Mesh> bodies = {PosedProceduralBody(0), PosedProceduralBody(1),
+                              PosedProceduralBody(2)};
+  const Eigen::Vector3d centre = Centroid(bodies[0]);
+  std::vector<Case> cases;
+  for (int k = 0; k < 3; ++k) {
+    const double angle = 2.0 * kPi * k / 3;
+    cases.push_back({"ring" + std::to_string(k),
+                     MakeLookAtCamera("ring", 640, 480, kPi / 3,
+                                      centre + Eigen::Vector3d(3 * std::sin(angle), 0.5,
+                                                               3 * std::cos(angle)),
+                                      centre, {0, 1, 0}),
+                     k});
+  }
+  cases.push_back({"ring0 flat", cases[0].camera, 0, false});
+  cases.push_back({"close", MakeLookAtCamera("close", 320, 240, kPi / 2,
+                                             centre + Eigen::Vector3d(0.15, 0.2, 0.25), centre,
+                                             {0, 1, 0}), 1});
+  cases.push_back({"inside", MakeLookAtCamera("inside", 200, 150, kPi / 2, centre,
+                                              centre + Eigen::Vector3d(0.1, 0.2, 1), {0, 1, 0}),
+                   2, true, 0.05});
+  Camera distorted = MakeLookAtCamera("distorted", 400, 300, 1.9,
+                                      centre + Eigen::Vector3d(1.0, 0.2, 1.2), centre, {0, 1, 0});
+  distorted.distortion = {-0.25, 0.05, 0.001, -0.002, 0.01};
+  cases.push_back({"distorted", distorted, 1});
+  cases.push_back({"ring1 again", cases[1].camera, 1});
+  cases.push_back({"1x1", MakeLookAtCamera("tiny", 1, 1, kPi / 3,
+                                           centre + Eigen::Vector3d(0, 0, 3), centre, {0, 1, 0})});
+  cases.push_back({"ring2 again", cases[2].camera, 2});
+
+  MeshRaster reused;  // starts with stale contents of another size
+  reused.depth = FloatImage(7, 5, 3.0f);
+  reused.triangle = Int32Image(7, 5, 99);
+  reused.normal = Image<float, 3>(7, 5, 1.0f);
+  reused.back_facing.assign(3, 1);
+  MeshRasterScratch scratch;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const Case& c = cases[i];
+    PaintOptions options;
+    options.smooth_shading = c.smooth;
+    options.near_m = c.near_m;
+    const Mesh& body = bodies[c.pose];
+    RasterizeMesh(c.camera, body.vertices, body.triangles, options, &reused, &scratch);
+    MeshRaster fresh;
+    MeshRasterScratch fresh_scratch;
+    RasterizeMesh(c.camera, body.vertices, body.triangles, options, &fresh, &fresh_scratch);
+    ExpectSameRaster(reused, fresh, c.name);
+    ExpectSameRaster(RasterizeMesh(c.camera, body.vertices, body.triangles, options), fresh,
+                     c.name + " (value-returning)");
+    EXPECT_EQ(reused.depth.width, c.camera.width);
+    EXPECT_EQ(reused.depth.height, c.camera.height);
+    if (c.camera.width > 1) {
+      EXPECT_GT(reused.CountCovered(), 1000) << c.name;
+    }
+    if (i == 4) {  // a call that fails validation leaves the scratch usable
+      Mesh bad = body;
+      bad.vertices[5].y() = std::numeric_limits<float>::quiet_NaN();
+      EXPECT_THROW(RasterizeMesh(c.camera, bad.vertices, bad.triangles, options, &reused,
+                                 &scratch),
+                   InvalidInputError);
+    }
+  }
+}
+
+// After a first call at a size, a call at that size through another camera (and another pose)
+// reuses every buffer: the raster's data stay where they are, and nothing is allocated.
+TEST(MeshPainter, SecondCallAtTheSameSizeAllocatesNothing) {
+  const Mesh rest = PosedProceduralBody(0), posed = PosedProceduralBody(3);
+  const Eigen::Vector3d centre = Centroid(rest);
+  const Camera front = MakeLookAtCamera("front", 640, 480, kPi / 3,
+                                        centre + Eigen::Vector3d(0, 0.5, 3), centre, {0, 1, 0});
+  Camera side = MakeLookAtCamera("side", 640, 480, kPi / 3, centre + Eigen::Vector3d(2.5, 0.3, 0),
+                                 centre, {0, 1, 0});
+  side.distortion = {-0.1, 0.01, 0.0, 0.0, 0.0};
+  const PaintOptions options;
+  MeshRaster raster;
+  MeshRasterScratch scratch;
+  RasterizeMesh(front, rest.vertices, rest.triangles, options, &raster, &scratch);
+  RasterizeMesh(side, posed.vertices, posed.triangles, options, &raster, &scratch);
+  const void* data[4] = {raster.depth.data.data(), raster.triangle.data.data(),
+                         raster.normal.data.data(), raster.back_facing.data()};
+  const std::size_t capacity[4] = {raster.depth.data.capacity(), raster.triangle.data.capacity(),
+                                   raster.normal.data.capacity(), raster.back_facing.capacity()};
+  g_count_allocations = true;  // the counter sees a vector's allocation
+  const std::size_t probe_before = g_allocations;
+  auto probe = std::make_unique<std::vector<int>>(1000);
+  EXPECT_EQ(g_allocations - probe_before, MARKERLESS_COUNTS_ALLOCATIONS ? 2u : 0u);
+  probe.reset();
+  const std::size_t allocations_before = g_allocations;
+  RasterizeMesh(front, posed.vertices, posed.triangles, options, &raster, &scratch);
+  RasterizeMesh(side, rest.vertices, rest.triangles, options, &raster, &scratch);
+  g_count_allocations = false;
+  const std::size_t allocations = g_allocations - allocations_before;
+  EXPECT_EQ(raster.depth.data.data(), data[0]);
+  EXPECT_EQ(raster.triangle.data.data(), data[1]);
+  EXPECT_EQ(raster.normal.data.data(), data[2]);
+  EXPECT_EQ(raster.back_facing.data(), data[3]);
+  EXPECT_EQ(raster.depth.data.capacity(), capacity[0]);
+  EXPECT_EQ(raster.triangle.data.capacity(), capacity[1]);
+  EXPECT_EQ(raster.normal.data.capacity(), capacity[2]);
+  EXPECT_EQ(raster.back_facing.capacity(), capacity[3]);
+  EXPECT_GT(raster.CountCovered(), 1000);
+#if MARKERLESS_COUNTS_ALLOCATIONS
+  EXPECT_EQ(allocations, 0u);
+#else
+  std::printf("allocation counting is off in this build (sanitizer): %zu not checked\n",
+              allocations);
+#endif
 }
 
 }  // namespace

@@ -1,5 +1,5 @@
 markerless_add_library(util
-  SOURCES error.cc random.cc progress.cc file_util.cc data_path.cc
+  SOURCES error.cc random.cc progress.cc file_util.cc data_path.cc staged_directory.cc
   PUBLIC_LINK fmt::fmt)
 
 # Helpers for tests and benchmarks (GoogleTest macros, temp dirs, the shared data folder).
@@ -10,3 +10,4 @@ endif()
 
 markerless_add_test(util random_test SOURCES random_test.cc LINK markerless_util)
 markerless_add_test(util file_util_test SOURCES file_util_test.cc LINK markerless_util)
+markerless_add_test(util staged_directory_test SOURCES staged_directory_test.cc LINK markerless_util)

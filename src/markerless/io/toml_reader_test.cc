@@ -1,0 +1,144 @@
+#include "markerless/io/toml_reader.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "markerless/util/error.h"
+#include "markerless/util/random.h"
+
+namespace markerless {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string ErrorOf(const std::string& text) {
+  try {
+    ParseToml(text, "t.toml");
+  } catch (const ParseError& error) {
+    return error.what();
+  }
+  ADD_FAILURE() << "no ParseError for: " << text;
+  return "";
+}
+
+TEST(ParseToml, ReadsTheSubsetUsedByCalibrations) {
+  const TomlDocument document = ParseToml(
+      "# comment\n"
+      "top = 1\n"
+      "[cam_01]\n"
+      "name = \"cam \\\"one\\\" \\u00e9\"  # trailing comment\n"
+      "size = [ 1088.0, 1920.0]\n"
+      "matrix = [ [ 1.5, 0.0, 2], [ 0, 1e3, -2.5E-1],\n"
+      "   # comment inside an array\n"
+      "   [ 0.0, 0.0, 1.0],  ]\n"
+      "fisheye = false\n"
+      "literal = 'C:\\path'\n"
+      "\"quoted key\" = +inf\n"
+      "big = 1_000\n"
+      "hex = 0xff\n"
+      "[ metadata ]\n"
+      "adjusted = true\n"
+      "error = nan\n"
+      "[a.b]\n",
+      "t.toml");
+  ASSERT_EQ(document.tables.size(), 4u);
+  EXPECT_EQ(document.tables[0].name, "");
+  EXPECT_EQ(document.tables[0].Find("top")->number, 1.0);
+  const TomlTable* cam = document.Find("cam_01");
+  ASSERT_NE(cam, nullptr);
+  EXPECT_EQ(cam->line, 3u);
+  EXPECT_EQ(cam->Find("name")->string, "cam \"one\" \xc3\xa9");
+  EXPECT_EQ(cam->Find("name")->line, 4u);
+  const TomlValue* size = cam->Find("size");
+  ASSERT_EQ(size->type, TomlValue::Type::kArray);
+  ASSERT_EQ(size->array.size(), 2u);
+  EXPECT_EQ(size->array[1].number, 1920.0);
+  EXPECT_EQ(size->array[1].type, TomlValue::Type::kFloat);
+  const TomlValue* matrix = cam->Find("matrix");
+  ASSERT_EQ(matrix->array.size(), 3u);
+  EXPECT_EQ(matrix->line, 6u);
+  EXPECT_EQ(matrix->array[0].array[2].type, TomlValue::Type::kInteger);
+  EXPECT_EQ(matrix->array[1].array[1].number, 1000.0);
+  EXPECT_EQ(matrix->array[1].array[2].number, -0.25);
+  EXPECT_EQ(matrix->array[2].line, 8u);
+  EXPECT_EQ(cam->Find("fisheye")->type, TomlValue::Type::kBool);
+  EXPECT_FALSE(cam->Find("fisheye")->boolean);
+  EXPECT_EQ(cam->Find("literal")->string, "C:\\path");
+  EXPECT_TRUE(std::isinf(cam->Find("quoted key")->number));
+  EXPECT_EQ(cam->Find("big")->number, 1000.0);
+  EXPECT_EQ(cam->Find("hex")->number, 255.0);
+  EXPECT_EQ(cam->Find("absent"), nullptr);
+  const TomlTable* metadata = document.Find("metadata");
+  ASSERT_NE(metadata, nullptr);
+  EXPECT_TRUE(metadata->Find("adjusted")->boolean);
+  EXPECT_TRUE(std::isnan(metadata->Find("error")->number));
+  EXPECT_NE(document.Find("a.b"), nullptr);
+}
+
+TEST(ParseToml, ErrorsNameFileAndLine) {
+  EXPECT_THAT(ErrorOf("a = 1\nb 2\n"), HasSubstr("t.toml:2: expected '=' after key 'b'"));
+  EXPECT_THAT(ErrorOf("a = \n"), HasSubstr("t.toml:1: key 'a' has no value"));
+  EXPECT_THAT(ErrorOf("a = [1, 2\n"), HasSubstr("t.toml:1: file ends inside an array"));
+  EXPECT_THAT(ErrorOf("a = [1 2]\n"), HasSubstr("expected ',' or ']' in array, found '2'"));
+  EXPECT_THAT(ErrorOf("a = \"abc\n"), HasSubstr("t.toml:1: unterminated string"));
+  EXPECT_THAT(ErrorOf("a = 1.2.3\n"), HasSubstr("'1.2.3' is not a TOML value"));
+  EXPECT_THAT(ErrorOf("a = hello\n"), HasSubstr("'hello' is not a TOML value"));
+  EXPECT_THAT(ErrorOf("a = 1e999\n"), HasSubstr("out of range"));
+  EXPECT_THAT(ErrorOf("a = 1 2\n"), HasSubstr("unexpected '2' after the value"));
+  EXPECT_THAT(ErrorOf("[t]\na = 1\na = 2\n"),
+              HasSubstr("t.toml:3: key 'a' appears twice in table [t]"));
+  EXPECT_THAT(ErrorOf("[t]\n[t]\n"), HasSubstr("t.toml:2: table [t] is defined twice"));
+  EXPECT_THAT(ErrorOf("[t\n"), HasSubstr("expected ']'"));
+  EXPECT_THAT(ErrorOf("[[t]]\n"), HasSubstr("arrays of tables"));
+  EXPECT_THAT(ErrorOf("a = {b = 1}\n"), HasSubstr("inline tables"));
+  EXPECT_THAT(ErrorOf("a = \"\"\"x\"\"\"\n"), HasSubstr("multi-line strings"));
+  EXPECT_THAT(ErrorOf("a.b = 1\n"), HasSubstr("dotted key"));
+  EXPECT_THAT(ErrorOf("a = \"\\q\"\n"), HasSubstr("unknown escape"));
+  EXPECT_THAT(ErrorOf("a = " + std::string(100, '[') + "\n"), HasSubstr("nested too deeply"));
+}
+
+TEST(TomlFloat, RoundTripsExactly) {
+  RandomStream random(3);
+  for (int i = 0; i < 2000; ++i) {
+    const double value = random.Normal() * std::pow(10.0, random.Uniform(-12, 12));
+    const std::string text = "v = " + TomlFloat(value) + "\ns = " + TomlQuote("a\"b\\c\td") + "\n";
+    const TomlDocument document = ParseToml(text, "f.toml");
+    const TomlValue* v = document.tables[0].Find("v");
+    EXPECT_EQ(v->number, value) << text;
+    EXPECT_EQ(v->type, TomlValue::Type::kFloat);
+    EXPECT_EQ(document.tables[0].Find("s")->string, "a\"b\\c\td");
+  }
+  EXPECT_EQ(TomlFloat(1088.0), "1088.0");
+  EXPECT_EQ(TomlFloat(-0.0), "-0.0");
+}
+
+TEST(ParseToml, GarbageNeverCrashes) {
+  RandomStream random(8);
+  const std::string good = "[cam]\nname = \"x\"\nm = [[1.0, 2], [3, 4e-1]]\nf = false\n";
+  for (int trial = 0; trial < 2000; ++trial) {
+    std::string text;
+    if (trial % 2 == 0) {
+      text.resize(random.Index(400));
+      for (char& c : text) c = static_cast<char>(random.Index(256));
+    } else {
+      text = good;
+      for (int k = 0; k < 3; ++k)
+        text[random.Index(text.size())] = "[]\"'=,#\n\\ {x0.e"[random.Index(16)];
+    }
+    try {
+      ParseToml(text, "g.toml");
+    } catch (const ParseError&) {
+    }
+  }
+  for (std::size_t n = 0; n < good.size(); ++n) {
+    try {
+      ParseToml(good.substr(0, n), "g.toml");
+    } catch (const ParseError&) {
+    }
+  }
+}
+
+}  // namespace
+}  // namespace markerless

@@ -1,0 +1,1298 @@
+#include "markerless/render/silhouette.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <unordered_map>
+#include <utility>
+
+#if defined(__SSE2__) && !defined(MARKERLESS_SILHOUETTE_SCALAR)
+#include <emmintrin.h>
+#define MARKERLESS_SILHOUETTE_SSE2 1
+#else
+#define MARKERLESS_SILHOUETTE_SSE2 0
+#endif
+
+#include "markerless/util/error.h"
+
+namespace markerless {
+
+namespace {
+
+using U64 = std::uint64_t;
+using I64 = std::int64_t;
+
+// ---------------------------------------------------------------------------------------------
+// Popcount kernels. The build targets baseline x86-64 (no POPCNT instruction), so the hot counts
+// are compiled twice and picked at load time.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__GLIBC__)
+#define MARKERLESS_POPCNT_CLONES __attribute__((target_clones("popcnt", "default")))
+#else
+#define MARKERLESS_POPCNT_CLONES
+#endif
+
+enum class CountOp { kXor, kAndNot, kAnd, kSelf };
+
+template <CountOp op>
+inline I64 CountWordsImpl(const U64* a, const U64* b, std::size_t n) {
+  I64 count = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    U64 w;
+    if constexpr (op == CountOp::kXor) {
+      w = a[i] ^ b[i];
+    } else if constexpr (op == CountOp::kAndNot) {
+      w = a[i] & ~b[i];
+    } else if constexpr (op == CountOp::kAnd) {
+      w = a[i] & b[i];
+    } else {
+      w = a[i];
+    }
+    count += std::popcount(w);
+  }
+  return count;
+}
+
+MARKERLESS_POPCNT_CLONES I64 CountXorWords(const U64* a, const U64* b, std::size_t n) {
+  return CountWordsImpl<CountOp::kXor>(a, b, n);
+}
+MARKERLESS_POPCNT_CLONES I64 CountAndNotWords(const U64* a, const U64* b, std::size_t n) {
+  return CountWordsImpl<CountOp::kAndNot>(a, b, n);
+}
+MARKERLESS_POPCNT_CLONES I64 CountAndWords(const U64* a, const U64* b, std::size_t n) {
+  return CountWordsImpl<CountOp::kAnd>(a, b, n);
+}
+MARKERLESS_POPCNT_CLONES I64 CountWords(const U64* a, std::size_t n) {
+  return CountWordsImpl<CountOp::kSelf>(a, a, n);
+}
+
+void CheckSameSize(const BitMask& a, const BitMask& b, const char* what) {
+  if (a.width() != b.width() || a.height() != b.height()) {
+    MARKERLESS_THROW(InvalidInputError, "{}: mask sizes differ ({}x{} vs {}x{})", what, a.width(),
+                     a.height(), b.width(), b.height());
+  }
+}
+
+// Sets pixels x0..x1 (inclusive, 0 <= x0 <= x1 < width) of a mask row.
+inline void FillSpan(U64* row, int x0, int x1) {
+  const int w0 = x0 >> 6, w1 = x1 >> 6;
+  const U64 first = ~U64{0} << (x0 & 63);
+  const U64 last = ~U64{0} >> (63 - (x1 & 63));
+  if (w0 == w1) {
+    row[w0] |= first & last;
+    return;
+  }
+  row[w0] |= first;
+  for (int w = w0 + 1; w < w1; ++w) row[w] = ~U64{0};
+  row[w1] |= last;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Row flood fill: the runs of `open` (1 = passable) that contain a seed bit, over a row of n
+// words. Kogge-Stone segmented OR scans within a word, the carry crossing word boundaries.
+inline U64 FillTowardsHigh(U64 open, U64 seeds) {
+  U64 f = seeds & open, p = open;
+  for (int k = 1; k < 64; k <<= 1) {
+    f |= (f << k) & p;
+    p &= p << k;
+  }
+  return f;
+}
+inline U64 FillTowardsLow(U64 open, U64 seeds) {
+  U64 f = seeds & open, p = open;
+  for (int k = 1; k < 64; k <<= 1) {
+    f |= (f >> k) & p;
+    p &= p >> k;
+  }
+  return f;
+}
+// out[w] = runs of open[] containing a bit of seeds[] (out may alias seeds).
+void FillRuns(const U64* open, const U64* seeds, U64* out, int n) {
+  U64 carry = 0;  // bit 0: the run reaching the previous word's top bit is filled
+  for (int w = 0; w < n; ++w) {
+    const U64 f = FillTowardsHigh(open[w], seeds[w] | carry);
+    out[w] = f;
+    carry = f >> 63;
+  }
+  carry = 0;
+  for (int w = n - 1; w >= 0; --w) {
+    const U64 f = FillTowardsLow(open[w], out[w] | (carry << 63));
+    out[w] = f;
+    carry = f & 1;
+  }
+}
+
+// Rows of a mask shifted by one pixel: left_of(x) = row(x - 1), right_of(x) = row(x + 1).
+inline U64 ShiftedFromLeft(const U64* row, int w) {  // bit x holds pixel x - 1
+  return (row[w] << 1) | (w > 0 ? row[w - 1] >> 63 : 0);
+}
+inline U64 ShiftedFromRight(const U64* row, int w, int n) {  // bit x holds pixel x + 1
+  return (row[w] >> 1) | (w + 1 < n ? row[w + 1] << 63 : 0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Renderer constants.
+constexpr int kSubpixelBits = 14;  // fixed point: 1/16384 px
+constexpr I64 kOne = I64{1} << kSubpixelBits;
+constexpr int kMaxImageSize = 16384;
+// Projected coordinates beyond this [px] are clipped in the image plane (the guard band keeps
+// pinhole projections within 2 * 16384 px; strong pincushion lenses can reach further). With it,
+// fixed-point coordinates stay below 2^30 and edge functions below 2^62.
+constexpr double kMaxPixelCoordinate = 40000.0;
+constexpr std::int32_t kOutside = std::numeric_limits<std::int32_t>::min();
+// Bounding boxes narrower than this [px] are rasterised pixel by pixel, wider ones by spans.
+constexpr int kSmallSpan = 16;
+
+// Clip codes per vertex. Bits 0..4 are the exact planes 0..4 of clip_planes_ (near, x >= x_min,
+// x <= x_max, y >= y_min, y <= y_max); the others only route a triangle to the clipping path.
+constexpr std::uint32_t kClipNear = 1u << 0;
+constexpr std::uint32_t kClipExactPlanes = 0x1Fu;
+constexpr std::uint32_t kClipDisc = 1u << 5;  // maybe outside the distortion 16-gon
+constexpr std::uint32_t kClipFar = 1u << 6;   // projects beyond kMaxPixelCoordinate
+constexpr int kNumExactPlanes = 5;
+
+// The same in single precision (vectorises): u * 2^14 is exact; below 2^23 adding 0.5 is exact,
+// above it the float is already a whole number.
+inline std::int32_t SnapToFixedFloat(float u) {
+  const float f = u * static_cast<float>(kOne);
+  const float rounded = std::abs(f) < 8388608.0f ? f + std::copysign(0.5f, f) : f;
+  return static_cast<std::int32_t>(rounded);
+}
+
+inline std::int32_t SnapToFixed(double u) {
+  const double f = u * static_cast<double>(kOne);
+  return static_cast<std::int32_t>(f >= 0.0 ? f + 0.5 : f - 0.5);  // round half away from zero
+}
+
+struct ProjectionParameters {
+  float r[9], t[3];  // cam_from_world
+  float near, x_min, x_max, y_min, y_max;  // clip planes (normalised guard band)
+  float fx, fy, cx, cy, limit;
+  float distortion[5];  // k1 k2 p1 p2 k3
+  float disc2;          // squared inradius of the distortion 16-gon
+  std::int32_t width, height;  // image size [px], for the pixel-centre boxes
+};
+struct ProjectionResult {
+  std::uint32_t any_code = 0;  // OR of all clip codes
+  bool finite = true;
+};
+
+// Per-vertex outputs of the projection (arrays of n, or 2n for fixed and pixels).
+struct ProjectionOutput {
+  std::int32_t* fixed;   // x, y [1/16384 px]; x = kOutside (y = 0) for a vertex with a clip code
+  std::uint32_t* codes;  // kClip* bits
+  float* pixels;         // u, v [px]
+  // The vertex's pixel-centre box as four int16 (see PackedBox): {ceil x clamped to [0, W],
+  // ceil y clamped to [0, H], -(floor x clamped to [-1, W - 1]), -(floor y clamped to
+  // [-1, H - 1])}. Meaningless for a vertex with a clip code.
+  std::uint64_t* boxes;
+};
+
+// A triangle's pixel-centre box [x_begin, x_end] x [y_begin, y_end] clamped to the image is the
+// lane-wise minimum of its vertices' packed boxes: ceil(min x) = min ceil x, floor(max x) =
+// -min(-floor x), and clamping commutes with min / max. Empty iff x_begin > x_end or
+// y_begin > y_end.
+inline std::uint64_t PackBox(std::int32_t fixed_x, std::int32_t fixed_y, std::int32_t width,
+                             std::int32_t height) {
+  constexpr std::int32_t kRound = (1 << kSubpixelBits) - 1;  // ceil by shifting
+  const std::int32_t x_ceil = std::clamp((fixed_x + kRound) >> kSubpixelBits, 0, width);
+  const std::int32_t y_ceil = std::clamp((fixed_y + kRound) >> kSubpixelBits, 0, height);
+  const std::int32_t x_floor = std::clamp(fixed_x >> kSubpixelBits, -1, width - 1);
+  const std::int32_t y_floor = std::clamp(fixed_y >> kSubpixelBits, -1, height - 1);
+  auto lane = [](std::int32_t v) { return static_cast<std::uint64_t>(static_cast<std::uint16_t>(v)); };
+  return lane(x_ceil) | lane(y_ceil) << 16 | lane(-x_floor) << 32 | lane(-y_floor) << 48;
+}
+struct PixelBox {
+  int x_begin, x_end, y_begin, y_end;
+};
+inline PixelBox UnpackBox(std::uint64_t box) {
+  auto lane = [box](int k) { return static_cast<int>(static_cast<std::int16_t>(box >> (16 * k))); };
+  return {lane(0), -lane(2), lane(1), -lane(3)};
+}
+
+// Projects vertices [begin, end) (x y z consecutive floats) with camera.h's model in single
+// precision, one at a time.
+template <bool kDistorted>
+ProjectionResult ProjectScalar(const ProjectionParameters& p, const float* in, std::size_t begin,
+                               std::size_t end, const ProjectionOutput& out) {
+  std::uint32_t any = 0;
+  std::uint32_t finite = 1;
+  const float k1 = p.distortion[0], k2 = p.distortion[1], p1 = p.distortion[2],
+              p2 = p.distortion[3], k3 = p.distortion[4];
+  constexpr float kMax = std::numeric_limits<float>::max();
+  for (std::size_t i = begin; i < end; ++i) {
+    const float wx = in[3 * i], wy = in[3 * i + 1], wz = in[3 * i + 2];
+    finite &= static_cast<std::uint32_t>(std::abs(wx) <= kMax) &
+              static_cast<std::uint32_t>(std::abs(wy) <= kMax) &
+              static_cast<std::uint32_t>(std::abs(wz) <= kMax);
+    const float x = p.r[0] * wx + p.r[1] * wy + p.r[2] * wz + p.t[0];
+    const float y = p.r[3] * wx + p.r[4] * wy + p.r[5] * wz + p.t[1];
+    const float z = p.r[6] * wx + p.r[7] * wy + p.r[8] * wz + p.t[2];
+    const std::uint32_t behind = static_cast<std::uint32_t>(!(z >= p.near));
+    std::uint32_t code = behind | (static_cast<std::uint32_t>(x < p.x_min * z) << 1) |
+                         (static_cast<std::uint32_t>(x > p.x_max * z) << 2) |
+                         (static_cast<std::uint32_t>(y < p.y_min * z) << 3) |
+                         (static_cast<std::uint32_t>(y > p.y_max * z) << 4);
+    const float iz = 1.0f / std::max(z, p.near);  // garbage (unused) behind the near plane
+    float xd = x * iz, yd = y * iz;
+    if constexpr (kDistorted) {
+      const float xn = xd, yn = yd;
+      const float r2 = xn * xn + yn * yn;
+      const float radial = 1.0f + r2 * (k1 + r2 * (k2 + r2 * k3));
+      xd = xn * radial + 2.0f * p1 * xn * yn + p2 * (r2 + 2.0f * xn * xn);
+      yd = yn * radial + p1 * (r2 + 2.0f * yn * yn) + 2.0f * p2 * xn * yn;
+      code |= (static_cast<std::uint32_t>(!(r2 <= p.disc2)) | behind) * kClipDisc;
+    }
+    const float u = p.fx * xd + p.cx, v = p.fy * yd + p.cy;
+    code |= (static_cast<std::uint32_t>(!(std::abs(u) <= p.limit)) |
+             static_cast<std::uint32_t>(!(std::abs(v) <= p.limit))) *
+            kClipFar;
+    out.pixels[2 * i] = u;
+    out.pixels[2 * i + 1] = v;
+    // Round half away from zero to 1/16384 px (as SnapToFixed); 0 for clipped vertices, whose
+    // u, v may be anything.
+    const std::int32_t iu = SnapToFixedFloat(code == 0 ? u : 0.0f);
+    const std::int32_t iv = SnapToFixedFloat(code == 0 ? v : 0.0f);
+    out.fixed[2 * i] = code == 0 ? iu : kOutside;
+    out.fixed[2 * i + 1] = iv;
+    out.boxes[i] = PackBox(iu, iv, p.width, p.height);
+    out.codes[i] = code;
+    any |= code;
+  }
+  return {any, finite != 0};
+}
+
+#if MARKERLESS_SILHOUETTE_SSE2
+// The same, four vertices at a time with SSE2 (baseline on x86-64): the same single-precision
+// operations in the same order, so the results are bit-identical to ProjectScalar.
+template <bool kDistorted>
+ProjectionResult ProjectSse2(const ProjectionParameters& p, const float* in, std::size_t n,
+                             const ProjectionOutput& out) {
+  const std::size_t n4 = n & ~std::size_t{3};
+  auto splat = [](float f) { return _mm_set1_ps(f); };
+  const __m128 r0 = splat(p.r[0]), r1 = splat(p.r[1]), r2 = splat(p.r[2]), r3 = splat(p.r[3]),
+               r4 = splat(p.r[4]), r5 = splat(p.r[5]), r6 = splat(p.r[6]), r7 = splat(p.r[7]),
+               r8 = splat(p.r[8]), t0 = splat(p.t[0]), t1 = splat(p.t[1]), t2 = splat(p.t[2]);
+  const __m128 near = splat(p.near), x_min = splat(p.x_min), x_max = splat(p.x_max),
+               y_min = splat(p.y_min), y_max = splat(p.y_max);
+  const __m128 fx = splat(p.fx), fy = splat(p.fy), cx = splat(p.cx), cy = splat(p.cy),
+               limit = splat(p.limit);
+  const __m128 k1 = splat(p.distortion[0]), k2 = splat(p.distortion[1]),
+               k3 = splat(p.distortion[4]), p1 = splat(p.distortion[2]),
+               p2 = splat(p.distortion[3]), two_p1 = splat(2.0f * p.distortion[2]),
+               two_p2 = splat(2.0f * p.distortion[3]), disc2 = splat(p.disc2);
+  const __m128 one = splat(1.0f), two = splat(2.0f), half = splat(0.5f),
+               scale = splat(static_cast<float>(kOne)), exact = splat(8388608.0f),
+               max_float = splat(std::numeric_limits<float>::max());
+  const __m128 sign_bit = _mm_castsi128_ps(_mm_set1_epi32(static_cast<int>(0x80000000u)));
+  const __m128i bit1 = _mm_set1_epi32(1 << 1), bit2 = _mm_set1_epi32(1 << 2),
+                bit3 = _mm_set1_epi32(1 << 3), bit4 = _mm_set1_epi32(1 << 4),
+                near_bit = _mm_set1_epi32(static_cast<int>(kClipNear)),
+                disc_bit = _mm_set1_epi32(static_cast<int>(kClipDisc)),
+                far_bit = _mm_set1_epi32(static_cast<int>(kClipFar)),
+                outside = _mm_set1_epi32(kOutside), round = _mm_set1_epi32((1 << kSubpixelBits) - 1);
+  // Box clamps, lanes {x0..x3, y0..y3} after packing to int16.
+  const __m128i ceil_high = _mm_setr_epi16(
+      static_cast<short>(p.width), static_cast<short>(p.width), static_cast<short>(p.width),
+      static_cast<short>(p.width), static_cast<short>(p.height), static_cast<short>(p.height),
+      static_cast<short>(p.height), static_cast<short>(p.height));
+  const __m128i floor_high = _mm_sub_epi16(ceil_high, _mm_set1_epi16(1));
+  const __m128i zero = _mm_setzero_si128(), minus_one = _mm_set1_epi16(-1);
+  __m128 bad = _mm_setzero_ps();
+  __m128i any = _mm_setzero_si128();
+  auto abs = [&](__m128 v) { return _mm_andnot_ps(sign_bit, v); };
+  auto snap = [&](__m128 u) {  // SnapToFixedFloat
+    const __m128 f = _mm_mul_ps(u, scale);
+    const __m128 rounded = _mm_add_ps(f, _mm_or_ps(_mm_and_ps(f, sign_bit), half));
+    const __m128 small = _mm_cmplt_ps(abs(f), exact);
+    return _mm_cvttps_epi32(_mm_or_ps(_mm_and_ps(small, rounded), _mm_andnot_ps(small, f)));
+  };
+  for (std::size_t i = 0; i < n4; i += 4) {
+    // x0 y0 z0 x1 | y1 z1 x2 y2 | z2 x3 y3 z3 -> X, Y, Z.
+    const __m128 a = _mm_loadu_ps(in + 3 * i), b = _mm_loadu_ps(in + 3 * i + 4),
+                 c = _mm_loadu_ps(in + 3 * i + 8);
+    bad = _mm_or_ps(bad, _mm_cmpnle_ps(abs(a), max_float));
+    bad = _mm_or_ps(bad, _mm_cmpnle_ps(abs(b), max_float));
+    bad = _mm_or_ps(bad, _mm_cmpnle_ps(abs(c), max_float));
+    const __m128 x2y2z2x3 = _mm_shuffle_ps(b, c, _MM_SHUFFLE(1, 0, 3, 2));
+    const __m128 y0z0y1z1 = _mm_shuffle_ps(a, b, _MM_SHUFFLE(1, 0, 2, 1));
+    const __m128 x2y2y3z3 = _mm_shuffle_ps(b, c, _MM_SHUFFLE(3, 2, 3, 2));
+    const __m128 z2z3z2z3 = _mm_shuffle_ps(c, c, _MM_SHUFFLE(3, 0, 3, 0));
+    const __m128 wx = _mm_shuffle_ps(a, x2y2z2x3, _MM_SHUFFLE(3, 0, 3, 0));
+    const __m128 wy = _mm_shuffle_ps(y0z0y1z1, x2y2y3z3, _MM_SHUFFLE(2, 1, 2, 0));
+    const __m128 wz = _mm_shuffle_ps(y0z0y1z1, z2z3z2z3, _MM_SHUFFLE(1, 0, 3, 1));
+    auto row = [&](__m128 ra, __m128 rb, __m128 rc, __m128 t) {
+      return _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(ra, wx), _mm_mul_ps(rb, wy)),
+                                   _mm_mul_ps(rc, wz)),
+                        t);
+    };
+    const __m128 x = row(r0, r1, r2, t0), y = row(r3, r4, r5, t1), z = row(r6, r7, r8, t2);
+    const __m128i behind = _mm_castps_si128(_mm_cmpnge_ps(z, near));
+    __m128i code = _mm_or_si128(
+        _mm_or_si128(_mm_and_si128(behind, near_bit),
+                     _mm_and_si128(_mm_castps_si128(_mm_cmplt_ps(x, _mm_mul_ps(x_min, z))), bit1)),
+        _mm_or_si128(
+            _mm_or_si128(
+                _mm_and_si128(_mm_castps_si128(_mm_cmpgt_ps(x, _mm_mul_ps(x_max, z))), bit2),
+                _mm_and_si128(_mm_castps_si128(_mm_cmplt_ps(y, _mm_mul_ps(y_min, z))), bit3)),
+            _mm_and_si128(_mm_castps_si128(_mm_cmpgt_ps(y, _mm_mul_ps(y_max, z))), bit4)));
+    const __m128 iz = _mm_div_ps(one, _mm_max_ps(near, z));  // std::max(z, near) unless NaN
+    __m128 xd = _mm_mul_ps(x, iz), yd = _mm_mul_ps(y, iz);
+    if constexpr (kDistorted) {
+      const __m128 xn = xd, yn = yd;
+      const __m128 rr = _mm_add_ps(_mm_mul_ps(xn, xn), _mm_mul_ps(yn, yn));
+      const __m128 radial = _mm_add_ps(
+          one, _mm_mul_ps(rr, _mm_add_ps(k1, _mm_mul_ps(rr, _mm_add_ps(k2, _mm_mul_ps(rr, k3))))));
+      // xn radial + 2 p1 xn yn + p2 (r2 + 2 xn xn), evaluated left to right as in ProjectScalar.
+      xd = _mm_add_ps(
+          _mm_add_ps(_mm_mul_ps(xn, radial), _mm_mul_ps(_mm_mul_ps(two_p1, xn), yn)),
+          _mm_mul_ps(p2, _mm_add_ps(rr, _mm_mul_ps(_mm_mul_ps(two, xn), xn))));
+      yd = _mm_add_ps(
+          _mm_add_ps(_mm_mul_ps(yn, radial),
+                     _mm_mul_ps(p1, _mm_add_ps(rr, _mm_mul_ps(_mm_mul_ps(two, yn), yn)))),
+          _mm_mul_ps(_mm_mul_ps(two_p2, xn), yn));
+      const __m128i outside_disc = _mm_castps_si128(_mm_cmpnle_ps(rr, disc2));
+      code = _mm_or_si128(code, _mm_and_si128(_mm_or_si128(outside_disc, behind), disc_bit));
+    }
+    const __m128 u = _mm_add_ps(_mm_mul_ps(fx, xd), cx), v = _mm_add_ps(_mm_mul_ps(fy, yd), cy);
+    const __m128 far = _mm_or_ps(_mm_cmpnle_ps(abs(u), limit), _mm_cmpnle_ps(abs(v), limit));
+    code = _mm_or_si128(code, _mm_and_si128(_mm_castps_si128(far), far_bit));
+    any = _mm_or_si128(any, code);
+    _mm_storeu_ps(out.pixels + 2 * i, _mm_unpacklo_ps(u, v));
+    _mm_storeu_ps(out.pixels + 2 * i + 4, _mm_unpackhi_ps(u, v));
+    const __m128 clear = _mm_castsi128_ps(_mm_cmpeq_epi32(code, zero));  // all ones: no code
+    const __m128i iu = snap(_mm_and_ps(clear, u)), iv = snap(_mm_and_ps(clear, v));
+    const __m128i fixed_x = _mm_or_si128(_mm_and_si128(_mm_castps_si128(clear), iu),
+                                         _mm_andnot_si128(_mm_castps_si128(clear), outside));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out.fixed + 2 * i), _mm_unpacklo_epi32(fixed_x, iv));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out.fixed + 2 * i + 4),
+                     _mm_unpackhi_epi32(fixed_x, iv));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out.codes + i), code);
+    // PackBox: int16 saturation keeps the order, then clamp.
+    const __m128i ceils = _mm_packs_epi32(_mm_srai_epi32(_mm_add_epi32(iu, round), kSubpixelBits),
+                                          _mm_srai_epi32(_mm_add_epi32(iv, round), kSubpixelBits));
+    const __m128i floors = _mm_packs_epi32(_mm_srai_epi32(iu, kSubpixelBits),
+                                           _mm_srai_epi32(iv, kSubpixelBits));
+    const __m128i ceil_clamped = _mm_min_epi16(_mm_max_epi16(ceils, zero), ceil_high);
+    const __m128i floor_negated =
+        _mm_sub_epi16(zero, _mm_min_epi16(_mm_max_epi16(floors, minus_one), floor_high));
+    // {cx0..cx3, cy0..cy3}, {-fx0.., -fy0..} -> per vertex {cx, cy, -fx, -fy}.
+    const __m128i ceil_xy = _mm_unpacklo_epi16(ceil_clamped, _mm_unpackhi_epi64(ceil_clamped, ceil_clamped));
+    const __m128i floor_xy = _mm_unpacklo_epi16(floor_negated, _mm_unpackhi_epi64(floor_negated, floor_negated));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out.boxes + i), _mm_unpacklo_epi32(ceil_xy, floor_xy));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out.boxes + i + 2), _mm_unpackhi_epi32(ceil_xy, floor_xy));
+  }
+  ProjectionResult rest = ProjectScalar<kDistorted>(p, in, n4, n, out);
+  alignas(16) std::uint32_t lanes[4];
+  _mm_store_si128(reinterpret_cast<__m128i*>(lanes), any);
+  rest.any_code |= lanes[0] | lanes[1] | lanes[2] | lanes[3];
+  rest.finite = rest.finite && _mm_movemask_ps(bad) == 0;
+  return rest;
+}
+#endif
+
+template <bool kDistorted>
+ProjectionResult ProjectKernel(const ProjectionParameters& p, const float* in, std::size_t n,
+                               const ProjectionOutput& out) {
+#if MARKERLESS_SILHOUETTE_SSE2
+  return ProjectSse2<kDistorted>(p, in, n, out);
+#else
+  return ProjectScalar<kDistorted>(p, in, 0, n, out);
+#endif
+}
+
+// Smallest normalised radius where r (1 + k1 r^2 + k2 r^4 + k3 r^6) stops increasing, i.e.
+// 1 + 3 k1 r^2 + 5 k2 r^4 + 7 k3 r^6 <= 0; infinity if it increases up to r = 5 (as mesh_painter).
+double MonotonicDistortionRadius(const std::array<double, 5>& d) {
+  for (double r = 0.0; r <= 5.0; r += 1e-3) {
+    const double r2 = r * r;
+    if (1.0 + r2 * (3.0 * d[0] + r2 * (5.0 * d[1] + r2 * 7.0 * d[4])) <= 0.0) return r;
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+inline double PlaneDistance(const Eigen::Vector4d& plane, const Eigen::Vector3d& p) {
+  return plane.head<3>().dot(p) + plane.w();
+}
+
+// The point where segment [a, b] meets the plane, computed from the lexicographically smaller
+// end so that both triangles sharing the edge get the same bits.
+Eigen::Vector3d Intersect(const Eigen::Vector4d& plane, const Eigen::Vector3d& a,
+                          const Eigen::Vector3d& b) {
+  const bool a_first = std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+  const Eigen::Vector3d& p = a_first ? a : b;
+  const Eigen::Vector3d& q = a_first ? b : a;
+  const double dp = PlaneDistance(plane, p), dq = PlaneDistance(plane, q);
+  const double denominator = dp - dq;
+  const double t = denominator != 0.0 ? std::clamp(dp / denominator, 0.0, 1.0) : 0.0;
+  return p + t * (q - p);
+}
+
+// 2D version for the image-plane box.
+Eigen::Vector2d Intersect2d(int axis, double limit, const Eigen::Vector2d& a,
+                            const Eigen::Vector2d& b) {
+  const bool a_first = std::lexicographical_compare(a.data(), a.data() + 2, b.data(), b.data() + 2);
+  const Eigen::Vector2d& p = a_first ? a : b;
+  const Eigen::Vector2d& q = a_first ? b : a;
+  const double denominator = q[axis] - p[axis];
+  const double t = denominator != 0.0 ? std::clamp((limit - p[axis]) / denominator, 0.0, 1.0) : 0.0;
+  Eigen::Vector2d out = p + t * (q - p);
+  out[axis] = limit;
+  return out;
+}
+
+template <typename T>
+inline T Min3(T a, T b, T c) {
+  return std::min(a, std::min(b, c));
+}
+template <typename T>
+inline T Max3(T a, T b, T c) {
+  return std::max(a, std::max(b, c));
+}
+
+// The edge functions of a triangle over its pixel-centre box. Edge k runs from vertex k+1 to
+// k+2 (of the triangle oriented so that its interior is positive): E(p) = dx (py - y_from) -
+// dy (px - x_from), inside when E > 0, or E == 0 on a top (dy == 0, dx > 0) or left (dy < 0)
+// edge (triangle_rasterizer.h). value[k] = E + [top-left edge] - 1 at the box's first pixel
+// centre, so a pixel is inside iff all three values are >= 0; per pixel step in x a value
+// changes by step_x = -dy * kOne, per row by step_y = dx * kOne.
+struct EdgeSetup {
+  I64 value[3], step_x[3], step_y[3];
+  int x_begin, x_end, y_begin, y_end;
+};
+
+// Boxes of width >= kSmallSpan: per row, the span [lo, hi] from each edge's crossing (estimated
+// in double precision, then made exact with the integer edge functions). Rows are filled word by
+// word.
+__attribute__((noinline)) void RasterizeWide(EdgeSetup edges, BitMask* mask) {
+  I64* value = edges.value;
+  const I64* step_x = edges.step_x;
+  const I64* step_y = edges.step_y;
+  for (int k = 0; k < 3; ++k) value[k] += 1;  // inside iff value > 0
+  double inverse_step_x[3];
+  int num_lower = 0, num_upper = 0;
+  int lower[3], upper[3];  // edges bounding the span from the left (step_x > 0) / right (< 0)
+  bool row_test[3] = {false, false, false};  // horizontal edges: the whole row in or out
+  for (int k = 0; k < 3; ++k) {
+    if (step_x[k] > 0) {
+      lower[num_lower++] = k;
+      inverse_step_x[k] = 1.0 / static_cast<double>(step_x[k]);
+    } else if (step_x[k] < 0) {
+      upper[num_upper++] = k;
+      inverse_step_x[k] = -1.0 / static_cast<double>(step_x[k]);
+    } else {
+      row_test[k] = true;
+    }
+  }
+  const int span_max = edges.x_end - edges.x_begin;
+  for (int py = edges.y_begin; py <= edges.y_end; ++py) {
+    bool empty = false;
+    for (int k = 0; k < 3; ++k)
+      if (row_test[k] && value[k] <= 0) empty = true;
+    int lo = 0, hi = span_max;
+    for (int i = 0; i < num_lower && !empty; ++i) {
+      // Smallest t >= 0 with V + B t > 0 (B > 0): floor(-V / B) + 1 when V <= 0.
+      const int k = lower[i];
+      const I64 v = value[k], b = step_x[k];
+      if (v > 0) continue;
+      const double estimate = static_cast<double>(-v) * inverse_step_x[k];
+      I64 t = estimate >= span_max + 2 ? span_max + 2 : static_cast<I64>(estimate) + 1;
+      while (t <= span_max && v + b * t <= 0) ++t;
+      while (t > 0 && v + b * (t - 1) > 0) --t;
+      lo = std::max(lo, static_cast<int>(std::min<I64>(t, span_max + 1)));
+    }
+    for (int i = 0; i < num_upper && !empty; ++i) {
+      // Largest t with V + B t > 0 (B < 0): ceil(V / -B) - 1 when V > 0, else none.
+      const int k = upper[i];
+      const I64 v = value[k], b = step_x[k];
+      if (v <= 0) {
+        empty = true;
+        break;
+      }
+      const double estimate = static_cast<double>(v) * inverse_step_x[k];
+      I64 t = estimate >= span_max + 1 ? span_max + 1 : static_cast<I64>(estimate);
+      while (t >= 0 && v + b * t <= 0) --t;
+      while (t < span_max && v + b * (t + 1) > 0) ++t;
+      hi = std::min(hi, static_cast<int>(std::min<I64>(t, span_max)));
+    }
+    if (!empty && lo <= hi) FillSpan(mask->Row(py), edges.x_begin + lo, edges.x_begin + hi);
+    for (int k = 0; k < 3; ++k) value[k] += step_y[k];
+  }
+}
+
+// Boxes 5 to kSmallSpan pixels wide: every pixel centre of the box, row by row.
+__attribute__((noinline)) void RasterizeNarrow(EdgeSetup edges, BitMask* mask) {
+  const int span_max = edges.x_end - edges.x_begin;
+  const int word = edges.x_begin >> 6, shift = edges.x_begin & 63;
+  const bool straddles = shift + span_max >= 64;
+  for (int py = edges.y_begin; py <= edges.y_end; ++py) {
+    I64 e0 = edges.value[0], e1 = edges.value[1], e2 = edges.value[2];
+    U64 bits = 0;
+    for (int t = 0; t <= span_max; ++t) {
+      bits |= (static_cast<U64>(~(e0 | e1 | e2)) >> 63) << t;
+      e0 += edges.step_x[0];
+      e1 += edges.step_x[1];
+      e2 += edges.step_x[2];
+    }
+    U64* row = mask->Row(py) + word;
+    row[0] |= bits << shift;
+    if (straddles) row[1] |= bits >> (64 - shift);
+    for (int k = 0; k < 3; ++k) edges.value[k] += edges.step_y[k];
+  }
+}
+
+#if defined(__GNUC__)
+#define MARKERLESS_ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define MARKERLESS_ALWAYS_INLINE inline
+#endif
+
+// The three edge functions of a triangle at a pixel centre o and their steps (EdgeSetup).
+struct Edges {
+  I64 value[3], step_x[3], step_y[3];
+};
+
+// Sets up the edges of triangle (x0, y0), (x1, y1), (x2, y2) at pixel centre (ox, oy) (all in
+// 1/16384 px, |coordinate| < 2^30, so edge functions stay below 2^62). False when the triangle
+// is degenerate, or culled: cull and its image winding is clockwise in (x right, y down), i.e.
+// positive area below (a back face for a counter-clockwise-from-outside mesh).
+MARKERLESS_ALWAYS_INLINE bool SetUpEdges(I64 x0, I64 y0, I64 x1, I64 y1, I64 x2, I64 y2, I64 ox,
+                                         I64 oy, bool cull, Edges* edges) {
+  // Vertices relative to o. The edge function of edge (f, t) at o is
+  // E(o) = (tx - fx)(oy - fy) - (ty - fy)(ox - fx) = fx ty - fy tx in relative coordinates, and
+  // the three sum to twice the signed area.
+  const I64 ax = x0 - ox, ay = y0 - oy, bx = x1 - ox, by = y1 - oy, cx = x2 - ox, cy = y2 - oy;
+  const I64 cross_bc = bx * cy - by * cx, cross_ca = cx * ay - cy * ax, cross_ab = ax * by - ay * bx;
+  const I64 area = cross_bc + cross_ca + cross_ab;
+  if (area == 0 || (cull && area > 0)) return false;
+  // For a negative area (flip = -1) the inside test is applied to ~value: with
+  // value = E + [top-left] - 1 of the unoriented edge, ~value = -E - [top-left], which is >= 0
+  // iff -E > 0, or -E == 0 and the reversed edge is top-left (exactly one direction of an edge
+  // is). So value ^ flip is EdgeSetup's value of the oriented edge; its steps are negated.
+  // An edge (dx, dy) is top-left iff its key (dy, or -dx when dy == 0) is negative.
+  const I64 flip = area >> 63;
+  const I64 dx[3] = {cx - bx, ax - cx, bx - ax}, dy[3] = {cy - by, ay - cy, by - ay};
+  const I64 cross[3] = {cross_bc, cross_ca, cross_ab};
+  // Oriented steps: step_x = -dy' kOne = dy m, step_y = dx' kOne = -dx m.
+  const I64 m = ((-kOne) ^ flip) - flip;
+  for (int k = 0; k < 3; ++k) {
+    const I64 key = dy[k] != 0 ? dy[k] : -dx[k];
+    edges->value[k] = (cross[k] + static_cast<I64>(static_cast<U64>(key) >> 63) - 1) ^ flip;
+    edges->step_x[k] = dy[k] * m;
+    edges->step_y[k] = -dx[k] * m;
+  }
+  return true;
+}
+
+// Boxes at most 4 pixels wide within one mask word (nearly all triangles of a body at tracking
+// resolutions): a pixel centre is inside iff the sign bit of the three values' OR is clear.
+// row: the word holding the box's first pixel; shift: its bit.
+MARKERLESS_ALWAYS_INLINE void FillSmallBox(const Edges& edges, int span_max, int rows, int shift,
+                                           U64* row, std::size_t words_per_row) {
+  I64 r0 = edges.value[0], r1 = edges.value[1], r2 = edges.value[2];
+  const I64 sy0 = edges.step_y[0], sy1 = edges.step_y[1], sy2 = edges.step_y[2];
+  const I64 sx0 = edges.step_x[0], sx1 = edges.step_x[1], sx2 = edges.step_x[2];
+  if (span_max == 0) {
+    for (int i = 0; i < rows; ++i, row += words_per_row) {
+      *row |= (static_cast<U64>(~(r0 | r1 | r2)) >> 63) << shift;
+      r0 += sy0;
+      r1 += sy1;
+      r2 += sy2;
+    }
+    return;
+  }
+  if (span_max == 1) {
+    for (int i = 0; i < rows; ++i, row += words_per_row) {
+      const U64 bits = (static_cast<U64>(~(r0 | r1 | r2)) >> 63) |
+                       ((static_cast<U64>(~((r0 + sx0) | (r1 + sx1) | (r2 + sx2))) >> 63) << 1);
+      *row |= bits << shift;
+      r0 += sy0;
+      r1 += sy1;
+      r2 += sy2;
+    }
+    return;
+  }
+  // 3 or 4 pixels: 4 pixel centres per row, unrolled.
+  const U64 row_mask = (U64{2} << span_max) - 1;  // span_max + 1 bits
+  const I64 sx0_2 = 2 * sx0, sx1_2 = 2 * sx1, sx2_2 = 2 * sx2;
+  for (int i = 0; i < rows; ++i, row += words_per_row) {
+    const I64 a0 = r0 + sx0, a1 = r1 + sx1, a2 = r2 + sx2;
+    const U64 bits = (static_cast<U64>(~(r0 | r1 | r2)) >> 63) |
+                     ((static_cast<U64>(~(a0 | a1 | a2)) >> 63) << 1) |
+                     ((static_cast<U64>(~((r0 + sx0_2) | (r1 + sx1_2) | (r2 + sx2_2))) >> 63) << 2) |
+                     ((static_cast<U64>(~((a0 + sx0_2) | (a1 + sx1_2) | (a2 + sx2_2))) >> 63) << 3);
+    *row |= (bits & row_mask) << shift;
+    r0 += sy0;
+    r1 += sy1;
+    r2 += sy2;
+  }
+}
+
+// Fills the pixel centres of a non-empty box inside the image that the triangle covers (top-left
+// rule, exact integer edge functions); any box size.
+__attribute__((noinline)) void RasterizeInBox(I64 x0, I64 y0, I64 x1, I64 y1, I64 x2, I64 y2,
+                                              PixelBox box, bool cull, BitMask* mask) {
+  Edges e;
+  if (!SetUpEdges(x0, y0, x1, y1, x2, y2, static_cast<I64>(box.x_begin) << kSubpixelBits,
+                  static_cast<I64>(box.y_begin) << kSubpixelBits, cull, &e)) {
+    return;
+  }
+  const int span_max = box.x_end - box.x_begin;
+  const int shift = box.x_begin & 63;
+  if (span_max <= 3 && shift + span_max < 64) {
+    FillSmallBox(e, span_max, box.y_end - box.y_begin + 1, shift,
+                 mask->Row(box.y_begin) + (box.x_begin >> 6),
+                 static_cast<std::size_t>(mask->words_per_row()));
+    return;
+  }
+  const EdgeSetup edges{{e.value[0], e.value[1], e.value[2]},
+                        {e.step_x[0], e.step_x[1], e.step_x[2]},
+                        {e.step_y[0], e.step_y[1], e.step_y[2]},
+                        box.x_begin,
+                        box.x_end,
+                        box.y_begin,
+                        box.y_end};
+  if (span_max >= kSmallSpan) {
+    RasterizeWide(edges, mask);
+  } else {
+    RasterizeNarrow(edges, mask);
+  }
+}
+
+// The same for a triangle of a clipped polygon's fan: computes the box first.
+inline void RasterizeFixed(I64 x0, I64 y0, I64 x1, I64 y1, I64 x2, I64 y2, bool cull, int width,
+                           int height, BitMask* mask) {
+  // Pixel-centre bounding box, clamped to the image (ceil / floor by arithmetic shifts).
+  PixelBox box;
+  box.x_begin = static_cast<int>(std::max<I64>(0, (Min3(x0, x1, x2) + kOne - 1) >> kSubpixelBits));
+  box.x_end = static_cast<int>(std::min<I64>(width - 1, Max3(x0, x1, x2) >> kSubpixelBits));
+  if (box.x_begin > box.x_end) return;
+  box.y_begin = static_cast<int>(std::max<I64>(0, (Min3(y0, y1, y2) + kOne - 1) >> kSubpixelBits));
+  box.y_end = static_cast<int>(std::min<I64>(height - 1, Max3(y0, y1, y2) >> kSubpixelBits));
+  if (box.y_begin > box.y_end) return;
+  RasterizeInBox(x0, y0, x1, y1, x2, y2, box, cull, mask);
+}
+
+// The pixel-centre box of a triangle from its vertices' packed boxes (PackBox); false when it
+// holds no pixel centre.
+inline bool TriangleBox(const std::uint64_t* boxes, std::uint32_t a, std::uint32_t b,
+                        std::uint32_t c, PixelBox* box) {
+#if MARKERLESS_SILHOUETTE_SSE2
+  const __m128i m = _mm_min_epi16(
+      _mm_min_epi16(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(boxes + a)),
+                    _mm_loadl_epi64(reinterpret_cast<const __m128i*>(boxes + b))),
+      _mm_loadl_epi64(reinterpret_cast<const __m128i*>(boxes + c)));
+  // Lanes 0, 1: x_begin - x_end, y_begin - y_end; empty when either is > 0.
+  const __m128i differences = _mm_add_epi16(m, _mm_shufflelo_epi16(m, _MM_SHUFFLE(1, 0, 3, 2)));
+  if (_mm_movemask_epi8(_mm_cmpgt_epi16(differences, _mm_setzero_si128())) & 0xF) return false;
+  // x_begin, y_begin and the spans are >= 0 now: zero-extending extracts.
+  const __m128i spans = _mm_sub_epi16(_mm_setzero_si128(), differences);
+  box->x_begin = _mm_extract_epi16(m, 0);
+  box->y_begin = _mm_extract_epi16(m, 1);
+  box->x_end = box->x_begin + _mm_extract_epi16(spans, 0);
+  box->y_end = box->y_begin + _mm_extract_epi16(spans, 1);
+  return true;
+#else
+  const PixelBox pa = UnpackBox(boxes[a]), pb = UnpackBox(boxes[b]), pc = UnpackBox(boxes[c]);
+  box->x_begin = Min3(pa.x_begin, pb.x_begin, pc.x_begin);
+  box->x_end = Max3(pa.x_end, pb.x_end, pc.x_end);
+  box->y_begin = Min3(pa.y_begin, pb.y_begin, pc.y_begin);
+  box->y_end = Max3(pa.y_end, pb.y_end, pc.y_end);
+  return box->x_begin <= box->x_end && box->y_begin <= box->y_end;
+#endif
+}
+
+[[noreturn]] __attribute__((noinline, cold)) void ThrowBadTriangle(std::size_t t,
+                                                                   const Eigen::Vector3i& tri,
+                                                                   std::size_t num_vertices) {
+  MARKERLESS_THROW(InvalidInputError,
+                   "silhouette: triangle {} ({}, {}, {}) indexes outside the {} vertices", t,
+                   tri[0], tri[1], tri[2], num_vertices);
+}
+
+// Rasterises the triangles whose vertices have no clip code; with kMayClip, appends the others'
+// indices to clip_list (returns how many). Throws for a bad vertex index (before drawing).
+template <bool kMayClip>
+std::size_t RasterizeTriangles(std::span<const Eigen::Vector3i> triangles,
+                               std::uint32_t num_vertices, const std::int32_t* fixed,
+                               const std::uint64_t* boxes, const std::uint32_t* codes, bool cull,
+                               std::int32_t* clip_list, BitMask* mask) {
+  U64* const words = mask->Row(0);
+  const std::size_t words_per_row = static_cast<std::size_t>(mask->words_per_row());
+  std::size_t num_clip = 0;
+  const std::size_t num_triangles = triangles.size();
+  const Eigen::Vector3i* tris = triangles.data();
+  {
+    // Indices first, in one pass that vectorises (as unsigned, a negative one is too large).
+    const int* indices = tris == nullptr ? nullptr : tris->data();
+    // 0 <= i < n iff neither i nor n - 1 - i has its sign bit set (n < 2^31; a larger n only
+    // takes the exact loop below).
+    std::uint32_t bits = 0;
+    const std::uint32_t last = num_vertices - 1;
+    for (std::size_t i = 0; i < 3 * num_triangles; ++i) {
+      const std::uint32_t index = static_cast<std::uint32_t>(indices[i]);
+      bits |= index | (last - index);
+    }
+    if (bits >> 31) {
+      for (std::size_t t = 0; t < num_triangles; ++t) {
+        if (static_cast<std::uint32_t>(tris[t].maxCoeff()) >= num_vertices ||
+            static_cast<std::uint32_t>(tris[t].minCoeff()) >= num_vertices)
+          ThrowBadTriangle(t, tris[t], num_vertices);
+      }
+    }
+  }
+  for (std::size_t t = 0; t < num_triangles; ++t) {
+    const std::uint32_t a = static_cast<std::uint32_t>(tris[t][0]),
+                        b = static_cast<std::uint32_t>(tris[t][1]),
+                        c = static_cast<std::uint32_t>(tris[t][2]);
+    if constexpr (kMayClip) {
+      if (codes[a] | codes[b] | codes[c]) {
+        clip_list[num_clip++] = static_cast<std::int32_t>(t);
+        continue;
+      }
+    }
+    PixelBox box;
+    if (!TriangleBox(boxes, a, b, c, &box)) continue;
+    const int span_max = box.x_end - box.x_begin, shift = box.x_begin & 63;
+    if (span_max > 3 || shift + span_max >= 64) {
+      RasterizeInBox(fixed[2 * a], fixed[2 * a + 1], fixed[2 * b], fixed[2 * b + 1], fixed[2 * c],
+                     fixed[2 * c + 1], box, cull, mask);
+      continue;
+    }
+    // Small box within one word: skip it when all its pixels are already set (most triangles
+    // of the far side of a body, and of a finely tessellated one).
+    U64* const row = words + static_cast<std::size_t>(box.y_begin) * words_per_row + (box.x_begin >> 6);
+    const int rows = box.y_end - box.y_begin + 1;
+    const U64 need = ((U64{2} << span_max) - 1) << shift;
+    const U64* r = row;
+    int covered_rows = 0;
+    while ((*r & need) == need && ++covered_rows < rows) r += words_per_row;
+    if (covered_rows == rows) continue;
+    Edges edges;
+    if (!SetUpEdges(fixed[2 * a], fixed[2 * a + 1], fixed[2 * b], fixed[2 * b + 1], fixed[2 * c],
+                    fixed[2 * c + 1], static_cast<I64>(box.x_begin) << kSubpixelBits,
+                    static_cast<I64>(box.y_begin) << kSubpixelBits, cull, &edges)) {
+      continue;
+    }
+    FillSmallBox(edges, span_max, rows, shift, row, words_per_row);
+  }
+  return num_clip;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// BitMask
+
+BitMask::BitMask(int width, int height) { Resize(width, height); }
+
+void BitMask::Resize(int width, int height) {
+  if (width < 0 || height < 0)
+    MARKERLESS_THROW(InvalidInputError, "BitMask size {}x{} must not be negative", width, height);
+  width_ = width;
+  height_ = height;
+  words_per_row_ = (width + 63) / 64;
+  words_.assign(static_cast<std::size_t>(words_per_row_) * height, 0);
+}
+
+void BitMask::Clear() { std::fill(words_.begin(), words_.end(), 0); }
+
+std::int64_t BitMask::Count() const { return CountWords(words_.data(), words_.size()); }
+
+bool BitMask::operator==(const BitMask& other) const {
+  return width_ == other.width_ && height_ == other.height_ && words_ == other.words_;
+}
+
+std::int64_t CountXor(const BitMask& a, const BitMask& b) {
+  CheckSameSize(a, b, "CountXor");
+  return CountXorWords(a.words().data(), b.words().data(), a.words().size());
+}
+
+std::int64_t CountAndNot(const BitMask& a, const BitMask& b) {
+  CheckSameSize(a, b, "CountAndNot");
+  return CountAndNotWords(a.words().data(), b.words().data(), a.words().size());
+}
+
+std::int64_t CountAnd(const BitMask& a, const BitMask& b) {
+  CheckSameSize(a, b, "CountAnd");
+  return CountAndWords(a.words().data(), b.words().data(), a.words().size());
+}
+
+void OrInto(const BitMask& source, BitMask* target) {
+  CheckSameSize(source, *target, "OrInto");
+  const std::span<const U64> in = source.words();
+  const std::span<U64> out = target->words();
+  for (std::size_t i = 0; i < in.size(); ++i) out[i] |= in[i];
+}
+
+std::string MaskToString(const BitMask& mask) {
+  std::string text;
+  text.reserve(static_cast<std::size_t>(mask.width() + 1) * mask.height());
+  for (int y = 0; y < mask.height(); ++y) {
+    for (int x = 0; x < mask.width(); ++x) text.push_back(mask.Get(x, y) ? '#' : '.');
+    text.push_back('\n');
+  }
+  return text;
+}
+
+GrayImage MaskToGray(const BitMask& mask) {
+  GrayImage image(mask.width(), mask.height(), 0);
+  for (int y = 0; y < mask.height(); ++y)
+    for (int x = 0; x < mask.width(); ++x)
+      if (mask.Get(x, y)) image.at(x, y) = 255;
+  return image;
+}
+
+BitMask MaskFromGray(const GrayImage& image, std::uint8_t threshold) {
+  if (!image.IsConsistent()) {
+    MARKERLESS_THROW(InvalidInputError, "MaskFromGray: image {}x{} holds {} values", image.width,
+                     image.height, image.data.size());
+  }
+  BitMask mask(image.width, image.height);
+  for (int y = 0; y < image.height; ++y) {
+    U64* row = mask.Row(y);
+    const std::uint8_t* in = image.data.data() + static_cast<std::size_t>(y) * image.width;
+    for (int x = 0; x < image.width; ++x)
+      if (in[x] >= threshold) row[x >> 6] |= U64{1} << (x & 63);
+  }
+  return mask;
+}
+
+void DownsampleMask(const BitMask& mask, int factor, BitMask* coarse) {
+  if (factor < 1) MARKERLESS_THROW(InvalidInputError, "DownsampleMask: factor {} must be >= 1", factor);
+  if (coarse == &mask) MARKERLESS_THROW(InvalidInputError, "DownsampleMask: output aliases input");
+  const int width = mask.width(), height = mask.height();
+  coarse->Resize((width + factor - 1) / factor, (height + factor - 1) / factor);
+  for (int cy = 0; cy < coarse->height(); ++cy) {
+    const int y_begin = cy * factor, y_end = std::min(height, y_begin + factor);
+    U64* out = coarse->Row(cy);
+    for (int cx = 0; cx < coarse->width(); ++cx) {
+      const int x_begin = cx * factor, x_end = std::min(width, x_begin + factor);
+      int count = 0;
+      for (int y = y_begin; y < y_end; ++y) {
+        const U64* row = mask.Row(y);
+        // Bits [x_begin, x_end) may span several words.
+        for (int x = x_begin; x < x_end;) {
+          const int w = x >> 6, bit = x & 63;
+          const int n = std::min(64 - bit, x_end - x);
+          const U64 bits = row[w] >> bit;
+          count += std::popcount(n == 64 ? bits : bits & ((U64{1} << n) - 1));
+          x += n;
+        }
+      }
+      const int total = (x_end - x_begin) * (y_end - y_begin);
+      if (2 * count >= total) out[cx >> 6] |= U64{1} << (cx & 63);
+    }
+  }
+}
+
+BitMask DownsampleMask(const BitMask& mask, int factor) {
+  BitMask coarse;
+  DownsampleMask(mask, factor, &coarse);
+  return coarse;
+}
+
+namespace {
+
+// outside: clear pixels of `mask` 4-connected to a clear border pixel. Written into *outside.
+void ComputeOutside(const BitMask& mask, BitMask* outside) {
+  const int width = mask.width(), height = mask.height(), n = mask.words_per_row();
+  outside->Resize(width, height);
+  if (mask.empty()) return;
+  const U64 last_mask = mask.LastWordMask();
+  // open(y)[w] = clear pixels; computed on the fly.
+  auto open_word = [&](int y, int w) {
+    return ~mask.Row(y)[w] & (w == n - 1 ? last_mask : ~U64{0});
+  };
+  constexpr int kStackWords = 256;
+  U64 stack_open[kStackWords], stack_seeds[kStackWords];
+  std::vector<U64> heap_open, heap_seeds;
+  U64* open = stack_open;
+  U64* seeds = stack_seeds;
+  if (n > kStackWords) {
+    heap_open.resize(n);
+    heap_seeds.resize(n);
+    open = heap_open.data();
+    seeds = heap_seeds.data();
+  }
+  const U64 first_bit = 1, last_bit = U64{1} << ((width - 1) & 63);
+  // Seeds on the border: rows 0 and height - 1 whole, columns 0 and width - 1.
+  for (int y = 0; y < height; ++y) {
+    U64* out = outside->Row(y);
+    for (int w = 0; w < n; ++w) {
+      open[w] = open_word(y, w);
+      seeds[w] = (y == 0 || y == height - 1) ? open[w] : 0;
+    }
+    seeds[0] |= open[0] & first_bit;
+    seeds[n - 1] |= open[n - 1] & last_bit;
+    FillRuns(open, seeds, out, n);
+  }
+  // Alternate downward and upward sweeps until nothing changes.
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (int pass = 0; pass < 2; ++pass) {
+      const bool down = pass == 0;
+      for (int i = 1; i < height; ++i) {
+        const int y = down ? i : height - 1 - i;
+        const U64* neighbour = outside->Row(down ? y - 1 : y + 1);
+        U64* out = outside->Row(y);
+        bool grows = false;
+        for (int w = 0; w < n; ++w) {
+          open[w] = open_word(y, w);
+          seeds[w] = out[w] | (neighbour[w] & open[w]);
+          grows |= seeds[w] != out[w];
+        }
+        if (!grows) continue;
+        FillRuns(open, seeds, out, n);
+        changed = true;
+      }
+    }
+  }
+}
+
+}  // namespace
+
+void FillHoles(const BitMask& mask, BitMask* filled) {
+  if (filled == &mask) MARKERLESS_THROW(InvalidInputError, "FillHoles: output aliases input");
+  ComputeOutside(mask, filled);
+  const U64 last_mask = mask.LastWordMask();
+  const int n = mask.words_per_row();
+  for (int y = 0; y < mask.height(); ++y) {
+    U64* row = filled->Row(y);
+    for (int w = 0; w < n; ++w) row[w] = ~row[w] & (w == n - 1 ? last_mask : ~U64{0});
+  }
+}
+
+void ExtractOuterContour(const BitMask& mask, BitMask* contour) {
+  if (contour == &mask)
+    MARKERLESS_THROW(InvalidInputError, "ExtractOuterContour: output aliases input");
+  ComputeOutside(mask, contour);  // contour holds `outside` until rewritten row by row below
+  const int height = mask.height(), n = mask.words_per_row();
+  if (mask.empty()) return;
+  const U64 last_mask = mask.LastWordMask();
+  constexpr int kStackWords = 256;
+  U64 stack_rows[3 * kStackWords];
+  std::vector<U64> heap_rows;
+  U64* rows = stack_rows;
+  if (n > kStackWords) {
+    heap_rows.resize(3 * static_cast<std::size_t>(n));
+    rows = heap_rows.data();
+  }
+  // Filled rows y - 1, y, y + 1 in a ring of three (rows outside the image are empty).
+  auto load_filled = [&](int y, U64* out) {
+    if (y < 0 || y >= height) {
+      std::fill(out, out + n, 0);
+      return;
+    }
+    const U64* outside = contour->Row(y);
+    for (int w = 0; w < n; ++w) out[w] = ~outside[w] & (w == n - 1 ? last_mask : ~U64{0});
+  };
+  U64* previous = rows;
+  U64* current = rows + n;
+  U64* next = rows + 2 * n;
+  std::fill(previous, previous + n, 0);
+  load_filled(0, current);
+  for (int y = 0; y < height; ++y) {
+    load_filled(y + 1, next);  // reads row y + 1 before it is overwritten
+    U64* out = contour->Row(y);
+    for (int w = 0; w < n; ++w) {
+      // Erosion: a filled pixel whose four neighbours are filled (outside the image = empty).
+      const U64 interior = current[w] & previous[w] & next[w] & ShiftedFromLeft(current, w) &
+                           ShiftedFromRight(current, w, n);
+      out[w] = current[w] & ~interior;
+    }
+    std::swap(previous, current);
+    std::swap(current, next);
+  }
+}
+
+bool IsClosedOrientedMesh(std::span<const Eigen::Vector3i> triangles) {
+  std::unordered_map<U64, int> directed;
+  directed.reserve(triangles.size() * 3);
+  auto key = [](int a, int b) {
+    return (static_cast<U64>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
+  };
+  for (const Eigen::Vector3i& t : triangles) {
+    for (int k = 0; k < 3; ++k) {
+      if (++directed[key(t[k], t[(k + 1) % 3])] > 1) return false;
+    }
+  }
+  for (const auto& [edge, count] : directed) {
+    const int a = static_cast<int>(edge >> 32), b = static_cast<int>(edge & 0xFFFFFFFFu);
+    if (directed.find(key(b, a)) == directed.end()) return false;
+  }
+  return !triangles.empty();
+}
+
+// ---------------------------------------------------------------------------------------------
+// SilhouetteRenderer
+
+bool SilhouetteRenderOptions::Check(std::string* problem) const {
+  if (!(std::isfinite(near_m) && near_m > 0.0)) {
+    if (problem) *problem = fmt::format("near_m = {} must be finite and > 0", near_m);
+    return false;
+  }
+  return true;
+}
+
+SilhouetteRenderer::SilhouetteRenderer(SilhouetteRenderOptions options) : options_(options) {
+  std::string problem;
+  if (!options_.Check(&problem))
+    MARKERLESS_THROW(InvalidInputError, "SilhouetteRenderOptions: {}", problem);
+}
+
+void SilhouetteRenderer::SetUpCamera(const Camera& camera) {
+  camera.Validate();
+  if (camera.width > kMaxImageSize || camera.height > kMaxImageSize) {
+    MARKERLESS_THROW(InvalidInputError,
+                     "camera '{}': image size {}x{} exceeds the silhouette renderer's {}x{}",
+                     camera.name, camera.width, camera.height, kMaxImageSize, kMaxImageSize);
+  }
+  if (!has_cached_radius_ || cached_distortion_ != camera.distortion) {
+    cached_distortion_ = camera.distortion;
+    monotonic_radius_ = camera.HasDistortion() ? MonotonicDistortionRadius(camera.distortion)
+                                               : std::numeric_limits<double>::infinity();
+    has_cached_radius_ = true;
+  }
+  // The planes of render/mesh_painter.cc MakeCameraView, in the same order.
+  clip_planes_.clear();
+  clip_planes_.emplace_back(0.0, 0.0, 1.0, -options_.near_m);  // z >= near
+  const double guard = std::max(camera.width, camera.height);
+  const double x_min = (-0.5 - guard - camera.cx) / camera.fx;
+  const double x_max = (camera.width - 0.5 + guard - camera.cx) / camera.fx;
+  const double y_min = (-0.5 - guard - camera.cy) / camera.fy;
+  const double y_max = (camera.height - 0.5 + guard - camera.cy) / camera.fy;
+  clip_planes_.emplace_back(1.0, 0.0, -x_min, 0.0);  // x - x_min z >= 0
+  clip_planes_.emplace_back(-1.0, 0.0, x_max, 0.0);  // x_max z - x >= 0
+  clip_planes_.emplace_back(0.0, 1.0, -y_min, 0.0);
+  clip_planes_.emplace_back(0.0, -1.0, y_max, 0.0);
+  disc_inner_radius2_ = std::numeric_limits<double>::infinity();
+  if (std::isfinite(monotonic_radius_)) {
+    constexpr int kSides = 16;
+    const double r = 0.98 * monotonic_radius_ * std::cos(std::numbers::pi / kSides);
+    for (int k = 0; k < kSides; ++k) {
+      const double angle = 2.0 * std::numbers::pi * k / kSides;
+      clip_planes_.emplace_back(-std::cos(angle), -std::sin(angle), r, 0.0);
+    }
+    // The 16-gon's inradius is r; a small margin covers float rounding of the per-vertex test.
+    disc_inner_radius2_ = (r * (1.0 - 1e-5)) * (r * (1.0 - 1e-5));
+  }
+}
+
+std::uint32_t SilhouetteRenderer::ProjectVertices(
+    const Camera& camera, std::span<const Eigen::Vector3f> world_vertices) {
+  const std::size_t n = world_vertices.size();
+  fixed_.resize(2 * n);
+  clip_code_.resize(n);
+  pixel_.resize(2 * n);
+  box_.resize(n);
+  ProjectionParameters parameters;
+  const Eigen::Matrix3f r = camera.cam_from_world.linear().cast<float>();
+  const Eigen::Vector3f t = camera.cam_from_world.translation().cast<float>();
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) parameters.r[3 * i + j] = r(i, j);
+    parameters.t[i] = t[i];
+  }
+  parameters.near = static_cast<float>(options_.near_m);
+  // Guard planes of SetUpCamera: plane 1 is (1, 0, -x_min, 0), plane 2 (-1, 0, x_max, 0), ...
+  parameters.x_min = static_cast<float>(-clip_planes_[1].z());
+  parameters.x_max = static_cast<float>(clip_planes_[2].z());
+  parameters.y_min = static_cast<float>(-clip_planes_[3].z());
+  parameters.y_max = static_cast<float>(clip_planes_[4].z());
+  parameters.fx = static_cast<float>(camera.fx);
+  parameters.fy = static_cast<float>(camera.fy);
+  parameters.cx = static_cast<float>(camera.cx);
+  parameters.cy = static_cast<float>(camera.cy);
+  parameters.limit = static_cast<float>(kMaxPixelCoordinate);
+  for (int i = 0; i < 5; ++i) parameters.distortion[i] = static_cast<float>(camera.distortion[i]);
+  parameters.disc2 = std::isfinite(disc_inner_radius2_) ? static_cast<float>(disc_inner_radius2_)
+                                                        : std::numeric_limits<float>::max();
+  parameters.width = camera.width;
+  parameters.height = camera.height;
+  const float* in = world_vertices.empty() ? nullptr : world_vertices.data()->data();
+  const ProjectionOutput out{fixed_.data(), clip_code_.data(), pixel_.data(), box_.data()};
+  const ProjectionResult result = camera.HasDistortion()
+                                      ? ProjectKernel<true>(parameters, in, n, out)
+                                      : ProjectKernel<false>(parameters, in, n, out);
+  if (!result.finite) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!world_vertices[i].allFinite()) {
+        MARKERLESS_THROW(InvalidInputError, "silhouette: vertex {} ({}, {}, {}) is not finite", i,
+                         world_vertices[i].x(), world_vertices[i].y(), world_vertices[i].z());
+      }
+    }
+  }
+  return result.any_code;
+}
+
+int SilhouetteRenderer::ClipTriangle(const Camera& camera,
+                                     std::span<const Eigen::Vector3f> world_vertices,
+                                     const Eigen::Vector3i& triangle) {
+  const std::uint32_t c0 = clip_code_[triangle[0]], c1 = clip_code_[triangle[1]],
+                      c2 = clip_code_[triangle[2]];
+  polygon_pixels_.clear();
+  polygon_fixed_.clear();
+  polygon_source_.clear();
+  if (c0 & c1 & c2 & kClipExactPlanes) return 0;  // wholly outside one plane
+  const std::uint32_t any = c0 | c1 | c2;
+  polygon_.clear();
+  for (int k = 0; k < 3; ++k) {
+    const int v = triangle[k];
+    polygon_.push_back({camera.cam_from_world * world_vertices[v].cast<double>(), v});
+  }
+  // Sutherland-Hodgman against the planes some vertex may be outside of. For the exact planes
+  // (0..4) the mesh vertices' in/out comes from their clip codes, so that it agrees with the
+  // routing; for points made by clipping and for the disc planes it is the plane distance.
+  const int num_planes = static_cast<int>(clip_planes_.size());
+  bool near_clipped = false;
+  for (int p = 0; p < num_planes && polygon_.size() >= 3; ++p) {
+    if (p < kNumExactPlanes && !(any & (1u << p))) continue;
+    if (p >= kNumExactPlanes && !(any & kClipDisc) && !near_clipped) break;
+    const Eigen::Vector4d& plane = clip_planes_[p];
+    auto inside = [&](const ClipVertex& vertex) {
+      if (p < kNumExactPlanes && vertex.vertex >= 0)
+        return !(clip_code_[vertex.vertex] & (1u << p));
+      return PlaneDistance(plane, vertex.position) >= 0.0;
+    };
+    clipped_.clear();
+    const std::size_t n = polygon_.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      const ClipVertex& current = polygon_[i];
+      const ClipVertex& next = polygon_[(i + 1) % n];
+      const bool in_current = inside(current), in_next = inside(next);
+      if (in_current) clipped_.push_back(current);
+      if (in_current != in_next)
+        clipped_.push_back({Intersect(plane, current.position, next.position), -1});
+    }
+    std::swap(polygon_, clipped_);
+    if (p == 0) near_clipped = true;
+  }
+  if (polygon_.size() < 3) return 0;
+  // Project: mesh vertices reuse the per-vertex projection (so shared edges match exactly),
+  // points made by clipping are projected in double precision.
+  bool far = false;
+  for (const ClipVertex& vertex : polygon_) {
+    Eigen::Vector2d pixel;
+    int source = -1;
+    if (vertex.vertex >= 0 && !(clip_code_[vertex.vertex] & kClipFar)) {
+      pixel = {pixel_[2 * vertex.vertex], pixel_[2 * vertex.vertex + 1]};
+      source = vertex.vertex;
+    } else {
+      pixel = camera.ProjectCamPoint(vertex.position);
+    }
+    if (!(std::abs(pixel.x()) <= kMaxPixelCoordinate && std::abs(pixel.y()) <= kMaxPixelCoordinate))
+      far = true;
+    polygon_pixels_.push_back(pixel);
+    polygon_source_.push_back(source);
+  }
+  if (far) {
+    // Clip the projected polygon (straight edges in the image) to the box |u|, |v| <= limit.
+    std::vector<Eigen::Vector2d>& pixels = polygon_pixels_;
+    std::vector<int>& sources = polygon_source_;
+    for (int side = 0; side < 4 && pixels.size() >= 3; ++side) {
+      const int axis = side / 2;
+      const double sign = side % 2 ? -1.0 : 1.0;  // inside: sign * coordinate <= limit
+      const double limit = sign * kMaxPixelCoordinate;
+      auto inside = [&](const Eigen::Vector2d& p) {
+        return sign * p[axis] <= kMaxPixelCoordinate;  // false for NaN
+      };
+      std::vector<Eigen::Vector2d>& out_pixels = clipped_pixels_;
+      std::vector<int>& out_sources = clipped_sources_;
+      out_pixels.clear();
+      out_sources.clear();
+      const std::size_t n = pixels.size();
+      for (std::size_t i = 0; i < n; ++i) {
+        const bool in_current = inside(pixels[i]), in_next = inside(pixels[(i + 1) % n]);
+        if (in_current) {
+          out_pixels.push_back(pixels[i]);
+          out_sources.push_back(sources[i]);
+        }
+        if (in_current != in_next && pixels[i].allFinite() && pixels[(i + 1) % n].allFinite()) {
+          out_pixels.push_back(Intersect2d(axis, limit, pixels[i], pixels[(i + 1) % n]));
+          out_sources.push_back(-1);
+        }
+      }
+      pixels.swap(out_pixels);
+      sources.swap(out_sources);
+    }
+    if (pixels.size() < 3) {
+      pixels.clear();
+      sources.clear();
+      return 0;
+    }
+  }
+  for (std::size_t i = 0; i < polygon_pixels_.size(); ++i) {
+    const int source = polygon_source_[i];
+    if (source >= 0 && !(clip_code_[source] & kClipFar)) {
+      // Same snap as ProjectVertices (from the float projection).
+      polygon_fixed_.push_back(SnapToFixed(pixel_[2 * source]));
+      polygon_fixed_.push_back(SnapToFixed(pixel_[2 * source + 1]));
+    } else {
+      polygon_fixed_.push_back(SnapToFixed(polygon_pixels_[i].x()));
+      polygon_fixed_.push_back(SnapToFixed(polygon_pixels_[i].y()));
+    }
+  }
+  return static_cast<int>(polygon_pixels_.size());
+}
+
+void SilhouetteRenderer::Render(const Camera& camera,
+                                std::span<const Eigen::Vector3f> world_vertices,
+                                std::span<const Eigen::Vector3i> triangles, BitMask* mask) {
+  SetUpCamera(camera);
+  const int width = camera.width, height = camera.height;
+  mask->Resize(width, height);
+  const std::uint32_t any_code = ProjectVertices(camera, world_vertices);
+  // Culling is exact for a closed mesh only when nothing is clipped (SilhouetteRenderOptions).
+  const bool cull = options_.closed_mesh && any_code == 0;
+  const std::uint32_t num_vertices = static_cast<std::uint32_t>(world_vertices.size());
+  // Triangles wholly inside the clip volume are rasterised from the per-vertex projection, in
+  // one pass; most at tracking resolutions hold no pixel centre and end at the box test. When
+  // some vertex has a clip code, the triangles with one are clipped afterwards.
+  if (any_code == 0) {
+    RasterizeTriangles<false>(triangles, num_vertices, fixed_.data(), box_.data(),
+                              clip_code_.data(), cull, nullptr, mask);
+    return;
+  }
+  clip_triangles_.resize(triangles.size());
+  const std::size_t num_clip =
+      RasterizeTriangles<true>(triangles, num_vertices, fixed_.data(), box_.data(),
+                               clip_code_.data(), cull, clip_triangles_.data(), mask);
+  for (std::size_t i = 0; i < num_clip; ++i) {
+    const int n = ClipTriangle(camera, world_vertices, triangles[clip_triangles_[i]]);
+    const I64* p = polygon_fixed_.data();
+    for (int k = 1; k + 1 < n; ++k) {
+      RasterizeFixed(p[0], p[1], p[2 * k], p[2 * k + 1], p[2 * k + 2], p[2 * k + 3],
+                     /*cull=*/false, width, height, mask);
+    }
+  }
+}
+
+void SilhouetteRenderer::ProjectedPolygons(const Camera& camera,
+                                           std::span<const Eigen::Vector3f> world_vertices,
+                                           std::span<const Eigen::Vector3i> triangles,
+                                           std::vector<std::vector<Eigen::Vector2d>>* polygons) {
+  SetUpCamera(camera);
+  ProjectVertices(camera, world_vertices);
+  polygons->assign(triangles.size(), {});
+  const int num_vertices = static_cast<int>(world_vertices.size());
+  for (std::size_t t = 0; t < triangles.size(); ++t) {
+    const Eigen::Vector3i& tri = triangles[t];
+    if (tri.minCoeff() < 0 || tri.maxCoeff() >= num_vertices) {
+      MARKERLESS_THROW(InvalidInputError,
+                       "silhouette: triangle {} ({}, {}, {}) indexes outside the {} vertices", t,
+                       tri[0], tri[1], tri[2], num_vertices);
+    }
+    std::vector<Eigen::Vector2d>& polygon = (*polygons)[t];
+    if (fixed_[2 * tri[0]] != kOutside && fixed_[2 * tri[1]] != kOutside &&
+        fixed_[2 * tri[2]] != kOutside) {
+      for (int k = 0; k < 3; ++k)
+        polygon.emplace_back(pixel_[2 * tri[k]], pixel_[2 * tri[k] + 1]);
+      continue;
+    }
+    const int n = ClipTriangle(camera, world_vertices, tri);
+    polygon.assign(polygon_pixels_.begin(), polygon_pixels_.begin() + n);
+  }
+}
+
+}  // namespace markerless

@@ -1,0 +1,190 @@
+// Bit-packed binary masks and the tracker's silhouette renderer.
+//
+// Pixel convention (camera.h): pixel (x, y) is column x, row y; its centre is at pixel
+// coordinates (x, y). Masks are bit-packed so that the tracker compares a rendered silhouette
+// with an observed one by XOR and popcount over 64-bit words.
+//
+// Coverage (SilhouetteRenderer): pixel (x, y) is set when its centre lies inside a projected
+// triangle, top-left fill rule for centres exactly on an edge (triangle_rasterizer.h), either
+// winding. Triangles are clipped in the camera frame exactly as render/mesh_painter.h does
+// (near plane z = near_m, a guard band one image size beyond each border, and for distorted
+// lenses the 16-gon inside the disc where the radial distortion is monotonic); the clipped
+// polygon's vertices are projected with the full lens model and its edges are straight in the
+// image. Vertices are projected in single precision and snapped to 1/16384 pixel (edge functions
+// in 64-bit integers), so the mask equals the exact point-in-polygon test on the projected
+// polygons except for pixel centres within 3.1e-5 px of an edge.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "markerless/camera/camera.h"
+#include "markerless/image/image.h"
+
+namespace markerless {
+
+// Bit-packed binary mask, row-major. Row y is words_per_row() uint64 words; pixel x is bit
+// (x % 64) (LSB first) of word x / 64. Padding bits past width are always 0 (all ops keep that
+// invariant; code writing through Row() must too).
+class BitMask {
+ public:
+  BitMask() = default;
+  BitMask(int width, int height);  // all clear; InvalidInputError for a negative size
+  // Clears; reuses the capacity (no allocation when width x height fits what was held).
+  void Resize(int width, int height);
+
+  int width() const { return width_; }
+  int height() const { return height_; }
+  int words_per_row() const { return words_per_row_; }
+  bool empty() const { return width_ == 0 || height_ == 0; }
+
+  bool Get(int x, int y) const {
+    return (words_[Index(x, y)] >> (x & 63)) & 1u;
+  }
+  void Set(int x, int y, bool value = true) {
+    const std::uint64_t bit = std::uint64_t{1} << (x & 63);
+    std::uint64_t& word = words_[Index(x, y)];
+    word = value ? (word | bit) : (word & ~bit);
+  }
+  std::uint64_t* Row(int y) { return words_.data() + static_cast<std::size_t>(y) * words_per_row_; }
+  const std::uint64_t* Row(int y) const {
+    return words_.data() + static_cast<std::size_t>(y) * words_per_row_;
+  }
+  // All height * words_per_row words, row after row.
+  std::span<std::uint64_t> words() { return words_; }
+  std::span<const std::uint64_t> words() const { return words_; }
+  // The valid bits of the last word of a row (all ones when width % 64 == 0).
+  std::uint64_t LastWordMask() const {
+    return (width_ & 63) ? (std::uint64_t{1} << (width_ & 63)) - 1 : ~std::uint64_t{0};
+  }
+
+  void Clear();
+  std::int64_t Count() const;  // set pixels (popcount)
+  bool operator==(const BitMask& other) const;
+
+ private:
+  std::size_t Index(int x, int y) const {
+    return static_cast<std::size_t>(y) * words_per_row_ + (x >> 6);
+  }
+
+  int width_ = 0;
+  int height_ = 0;
+  int words_per_row_ = 0;
+  std::vector<std::uint64_t> words_;
+};
+
+// Pixel counts of set operations; the sizes must match (InvalidInputError naming both).
+std::int64_t CountXor(const BitMask& a, const BitMask& b);     // |a xor b|
+std::int64_t CountAndNot(const BitMask& a, const BitMask& b);  // |a and not b|
+std::int64_t CountAnd(const BitMask& a, const BitMask& b);     // |a and b|
+void OrInto(const BitMask& source, BitMask* target);           // target |= source (same size)
+
+// The mask as text for test failure messages: one line per row, '#' set and '.' clear.
+std::string MaskToString(const BitMask& mask);
+
+GrayImage MaskToGray(const BitMask& mask);  // 255 set, 0 clear
+BitMask MaskFromGray(const GrayImage& image, std::uint8_t threshold = 128);  // value >= threshold -> set
+
+// Box-downsample by an integer factor >= 1: the coarse image is ceil(width / factor) x
+// ceil(height / factor); coarse pixel (X, Y) covers the fine pixels [factor X, factor X + factor)
+// x [factor Y, ...) that exist, and is set when >= half of them are.
+BitMask DownsampleMask(const BitMask& mask, int factor);
+void DownsampleMask(const BitMask& mask, int factor, BitMask* coarse);  // reuses coarse's storage
+
+// The mask with its holes filled: clear pixels not 4-connected (through clear pixels) to a clear
+// pixel on the image border become set. `filled` must not be `&mask`; its storage is reused.
+void FillHoles(const BitMask& mask, BitMask* filled);
+// Outer contour: set pixels of the hole-filled mask with a 4-neighbour outside it (or on the image
+// border). Contour pixels are a subset of the mask; inner (hole) boundaries are not included.
+// `contour` must not be `&mask`; its storage is reused (no allocation once it is large enough,
+// for widths up to 16384).
+void ExtractOuterContour(const BitMask& mask, BitMask* contour);
+
+// True when every directed edge (a, b) of the triangles occurs exactly once and its reverse
+// (b, a) exactly once: a closed, consistently oriented mesh (the condition for
+// SilhouetteRenderOptions::closed_mesh). Allocates; call once per mesh.
+bool IsClosedOrientedMesh(std::span<const Eigen::Vector3i> triangles);
+
+struct SilhouetteRenderOptions {
+  double near_m = 0.01;  // near clipping plane [m]
+  // True: the mesh is closed and consistently oriented (IsClosedOrientedMesh), so triangles facing
+  // away from the camera may be culled without changing the mask. The renderer culls only when no
+  // vertex needs clipping (all in front of the near plane, inside the guard band and the
+  // distortion disc); then every image point covered by a triangle is covered by one of each
+  // orientation (the projected closed surface has degree 0), so the mask is exactly the same.
+  bool closed_mesh = false;
+  bool Check(std::string* problem = nullptr) const;  // near_m finite and > 0
+};
+
+// Renders the union of the triangles through the camera into a bit mask (see the file comment
+// for the coverage rule). Vertices are projected once per call into scratch buffers; triangles
+// wholly inside the clip volume are rasterised from them as scanline spans of 64-bit words,
+// the others are clipped first. Holds scratch buffers: no allocation after warm-up (the first
+// call at the largest mesh and image size). Not thread-safe; one per thread.
+// Cameras are limited to 16384 x 16384 pixels (fixed-point range).
+class SilhouetteRenderer {
+ public:
+  explicit SilhouetteRenderer(SilhouetteRenderOptions options = {});
+
+  const SilhouetteRenderOptions& options() const { return options_; }
+
+  // mask is resized to the camera size. InvalidInputError for a bad camera (Camera::Validate),
+  // a triangle index outside the vertices or a vertex that is not finite.
+  void Render(const Camera& camera, std::span<const Eigen::Vector3f> world_vertices,
+              std::span<const Eigen::Vector3i> triangles, BitMask* mask);
+
+  // For tests and debugging (allocates): the projected, clipped polygon of every triangle that
+  // Render rasterises, in pixel coordinates before the fixed-point snap (triangle t -> (*polygons)[t],
+  // empty when it is culled, degenerate or clipped away). Render covers the fan
+  // (p0, p_i, p_i+1) of each polygon. Back faces are never culled here.
+  void ProjectedPolygons(const Camera& camera, std::span<const Eigen::Vector3f> world_vertices,
+                         std::span<const Eigen::Vector3i> triangles,
+                         std::vector<std::vector<Eigen::Vector2d>>* polygons);
+
+ private:
+  // A vertex of a polygon being clipped.
+  struct ClipVertex {
+    Eigen::Vector3d position;  // camera frame [m]
+    int vertex = -1;           // mesh vertex index, or -1 for a point made by clipping
+  };
+
+  void SetUpCamera(const Camera& camera);
+  // Projects every vertex (float; SSE2 four at a time on x86-64) into pixel_ / fixed_ /
+  // clip_code_ / box_; returns the OR of the codes.
+  std::uint32_t ProjectVertices(const Camera& camera,
+                                std::span<const Eigen::Vector3f> world_vertices);
+  // Clips a triangle that is not wholly inside the clip volume; its projected polygon goes to
+  // polygon_pixels_ / polygon_fixed_. Returns the number of polygon vertices (0: nothing left).
+  int ClipTriangle(const Camera& camera, std::span<const Eigen::Vector3f> world_vertices,
+                   const Eigen::Vector3i& triangle);
+
+  SilhouetteRenderOptions options_;
+
+  // Camera-dependent setup, cached between calls with the same lens.
+  std::array<double, 5> cached_distortion_{};
+  bool has_cached_radius_ = false;
+  double monotonic_radius_ = 0.0;  // normalised radius of the monotonic disc (inf: none)
+  std::vector<Eigen::Vector4d> clip_planes_;  // n . p + d >= 0, mesh_painter's planes in order
+  double disc_inner_radius2_ = 0.0;           // squared inradius of the disc 16-gon (inf: none)
+
+  // Per-vertex scratch.
+  std::vector<std::int32_t> fixed_;        // 2 per vertex: x, y [1/16384 px]; kOutside when clipped
+  std::vector<std::uint32_t> clip_code_;   // kClip* bits per vertex
+  std::vector<float> pixel_;               // 2 per vertex: projected (u, v) [px] (float)
+  std::vector<std::uint64_t> box_;         // per vertex: pixel-centre box, 4 x int16 (see .cc)
+  std::vector<std::int32_t> clip_triangles_;  // triangles with a vertex outside the clip volume
+  // Per-triangle clipping scratch.
+  std::vector<ClipVertex> polygon_, clipped_;
+  std::vector<Eigen::Vector2d> polygon_pixels_;
+  std::vector<std::int64_t> polygon_fixed_;  // 2 per polygon vertex [1/16384 px]
+  std::vector<int> polygon_source_;          // mesh vertex of each polygon vertex, -1: new
+  std::vector<Eigen::Vector2d> clipped_pixels_;  // image-plane clipping (far projections)
+  std::vector<int> clipped_sources_;
+};
+
+}  // namespace markerless

@@ -1,0 +1,698 @@
+#include "markerless/segment/background_model.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "markerless/util/error.h"
+#include "markerless/util/timer.h"
+
+namespace markerless {
+namespace {
+
+constexpr double kLog2Pi = 1.8378770664093453;  // log(2 pi)
+// Histogram of log p for the threshold: [hi - kHistogramRangeNats, hi], hi = an upper bound of
+// log p; values below the range count in the lowest bin.
+constexpr double kHistogramRangeNats = 256.0;
+
+std::uint8_t Luminance(const std::uint8_t* rgb) {
+  // Rec. 601 luma, rounded: (299 R + 587 G + 114 B + 500) / 1000.
+  return static_cast<std::uint8_t>((299 * rgb[0] + 587 * rgb[1] + 114 * rgb[2] + 500) / 1000);
+}
+
+std::string FrameName(int frame_index) {
+  return frame_index >= 0 ? fmt::format("frame {}", frame_index) : std::string("the frame");
+}
+
+}  // namespace
+
+bool ShadowSuppressionOptions::Check(std::string* why) const {
+  auto fail = [&](std::string message) {
+    if (why != nullptr) *why = std::move(message);
+    return false;
+  };
+  if (!(min_brightness > 0 && min_brightness <= max_brightness && max_brightness <= 1.0))
+    return fail(fmt::format("shadow brightness range [{}, {}] must satisfy 0 < min <= max <= 1",
+                            min_brightness, max_brightness));
+  if (!(max_chroma_distortion >= 0) || !std::isfinite(max_chroma_distortion))
+    return fail(fmt::format("shadow max_chroma_distortion {} must be finite and >= 0",
+                            max_chroma_distortion));
+  return true;
+}
+
+bool BackgroundModelOptions::Check(std::string* why) const {
+  auto fail = [&](std::string message) {
+    if (why != nullptr) *why = std::move(message);
+    return false;
+  };
+  if (num_components < 1 || num_components > BackgroundModel::kMaxComponents)
+    return fail(fmt::format("num_components {} must be in [1, {}]", num_components,
+                            BackgroundModel::kMaxComponents));
+  if (!(min_sigma > 0) || !std::isfinite(min_sigma))
+    return fail(fmt::format("min_sigma {} must be finite and > 0", min_sigma));
+  if (!(false_positive_rate > 0 && false_positive_rate < 1))
+    return fail(fmt::format("false_positive_rate {} must be in (0, 1)", false_positive_rate));
+  if (em_iterations < 0) return fail(fmt::format("em_iterations {} must be >= 0", em_iterations));
+  if (holdout_every < 2) return fail(fmt::format("holdout_every {} must be >= 2", holdout_every));
+  if (log_threshold && !std::isfinite(*log_threshold))
+    return fail(fmt::format("log_threshold {} must be finite", *log_threshold));
+  return shadow.Check(why);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Learning.
+
+template <int D>
+class BackgroundLearner {
+ public:
+  BackgroundLearner(const BackgroundModelOptions& options, int width, int height,
+                    std::vector<const std::uint8_t*> frames)
+      : options_(options),
+        k_(options.num_components),
+        pixels_(static_cast<std::size_t>(width) * height),
+        width_(width),
+        height_(height),
+        frames_(std::move(frames)) {}
+
+  BackgroundModel Run(std::string name, BackgroundLearnSummary* summary);
+
+ private:
+  bool IsHoldout(int f) const {
+    return learn_threshold_ && f % options_.holdout_every == options_.holdout_every - 1;
+  }
+  int Period(int f) const {
+    return static_cast<int>(static_cast<std::int64_t>(f) * k_ / static_cast<int>(frames_.size()));
+  }
+  float* Plane(std::vector<float>& v, int plane) { return v.data() + plane * pixels_; }
+  double* Plane(std::vector<double>& v, int plane) { return v.data() + plane * pixels_; }
+  void InitialisePeriods();
+  // One E-step over the training frames; then the M-step (weights only, or everything).
+  void EmStep(bool uniform_weights, bool update_gaussians);
+
+  const BackgroundModelOptions options_;
+  const int k_;
+  const std::size_t pixels_;
+  const int width_, height_;
+  const std::vector<const std::uint8_t*> frames_;
+  bool learn_threshold_ = true;
+  int num_training_ = 0;
+  std::vector<float> mean_, var_, log_weight_;  // planes [i * D + c] / [i], pixel-major inside
+  std::vector<double> sum_x_, sum_xx_;  // period sums, D planes
+};
+
+template <int D>
+void BackgroundLearner<D>::InitialisePeriods() {
+  const double floor_var = options_.min_sigma * options_.min_sigma;
+  for (int i = 0; i < k_; ++i) {
+    std::fill(sum_x_.begin(), sum_x_.end(), 0.0);
+    std::fill(sum_xx_.begin(), sum_xx_.end(), 0.0);
+    int count = 0;
+    for (int f = 0; f < static_cast<int>(frames_.size()); ++f) {
+      if (Period(f) != i || IsHoldout(f)) continue;
+      ++count;
+      const std::uint8_t* x = frames_[f];
+      for (int c = 0; c < D; ++c) {
+        double* sx = Plane(sum_x_, c);
+        double* sxx = Plane(sum_xx_, c);
+        for (std::size_t p = 0; p < pixels_; ++p) {
+          const double v = x[p * D + c];
+          sx[p] += v;
+          sxx[p] += v * v;
+        }
+      }
+    }
+    for (int c = 0; c < D; ++c) {
+      const double* sx = Plane(sum_x_, c);
+      const double* sxx = Plane(sum_xx_, c);
+      float* mean = Plane(mean_, i * D + c);
+      float* var = Plane(var_, i * D + c);
+      for (std::size_t p = 0; p < pixels_; ++p) {
+        const double mu = sx[p] / count;
+        mean[p] = static_cast<float>(mu);
+        var[p] = static_cast<float>(std::max(sxx[p] / count - mu * mu, floor_var));
+      }
+    }
+    std::fill_n(Plane(log_weight_, i), pixels_, static_cast<float>(-std::log(double(k_))));
+  }
+}
+
+template <int D>
+void BackgroundLearner<D>::EmStep(bool uniform_weights, bool update_gaussians) {
+  // Tile by tile (kT pixels, all training frames): the sums of a tile stay in cache and the
+  // M-step follows at once, so no image-sized sums are needed.
+  constexpr int kT = 256;
+  const int k = k_;
+  std::vector<float> inv_var(k * D * kT), constant(k * kT);
+  std::vector<double> sum_r(k * kT), sum_x(k * D * kT), sum_xx(k * D * kT);
+  const double floor_var = options_.min_sigma * options_.min_sigma;
+  const double min_support = 1e-6 * num_training_;
+  for (std::size_t p0 = 0; p0 < pixels_; p0 += kT) {
+    const int n = static_cast<int>(std::min<std::size_t>(kT, pixels_ - p0));
+    for (int i = 0; i < k; ++i) {
+      for (int j = 0; j < n; ++j) {
+        const std::size_t p = p0 + j;
+        double sum_log_var = 0;
+        for (int c = 0; c < D; ++c) {
+          const double v = var_[(i * D + c) * pixels_ + p];
+          inv_var[(i * D + c) * kT + j] = static_cast<float>(1.0 / v);
+          sum_log_var += std::log(v);
+        }
+        const double log_weight = uniform_weights ? -std::log(double(k)) : log_weight_[i * pixels_ + p];
+        constant[i * kT + j] = static_cast<float>(log_weight - 0.5 * sum_log_var - 0.5 * D * kLog2Pi);
+      }
+    }
+    std::fill(sum_r.begin(), sum_r.end(), 0.0);
+    std::fill(sum_x.begin(), sum_x.end(), 0.0);
+    std::fill(sum_xx.begin(), sum_xx.end(), 0.0);
+    for (int f = 0; f < static_cast<int>(frames_.size()); ++f) {
+      if (IsHoldout(f)) continue;
+      const std::uint8_t* x = frames_[f] + p0 * D;
+      for (int j = 0; j < n; ++j) {
+        float value[D];
+        for (int c = 0; c < D; ++c) value[c] = x[j * D + c];
+        float term[BackgroundModel::kMaxComponents];
+        float max_term = -std::numeric_limits<float>::infinity();
+        for (int i = 0; i < k; ++i) {
+          float acc = 0;
+          for (int c = 0; c < D; ++c) {
+            const std::size_t q = (i * D + c) * pixels_ + p0 + j;
+            const float d = value[c] - mean_[q];
+            acc += d * d * inv_var[(i * D + c) * kT + j];
+          }
+          term[i] = constant[i * kT + j] - 0.5f * acc;
+          max_term = std::max(max_term, term[i]);
+        }
+        float total = 0;
+        for (int i = 0; i < k; ++i) {
+          const float d = term[i] - max_term;
+          term[i] = d < -40.f ? 0.f : std::exp(d);  // exp(-40) ~ 4e-18: no contribution
+          total += term[i];
+        }
+        const float inv_total = 1.0f / total;
+        for (int i = 0; i < k; ++i) {
+          if (term[i] == 0.f) continue;
+          const double r = term[i] * inv_total;
+          sum_r[i * kT + j] += r;
+          if (update_gaussians) {
+            for (int c = 0; c < D; ++c) {
+              sum_x[(i * D + c) * kT + j] += r * value[c];
+              sum_xx[(i * D + c) * kT + j] += r * value[c] * value[c];
+            }
+          }
+        }
+      }
+    }
+    for (int j = 0; j < n; ++j) {
+      const std::size_t p = p0 + j;
+      double weight[BackgroundModel::kMaxComponents];
+      double total = 0;
+      for (int i = 0; i < k; ++i) {
+        weight[i] = std::max(sum_r[i * kT + j] / num_training_, BackgroundModel::kMinWeight);
+        total += weight[i];
+      }
+      for (int i = 0; i < k; ++i) {
+        log_weight_[i * pixels_ + p] = static_cast<float>(std::log(weight[i] / total));
+        const double r = sum_r[i * kT + j];
+        if (!update_gaussians || r < min_support) continue;  // no support: keep the component
+        for (int c = 0; c < D; ++c) {
+          const double mu = sum_x[(i * D + c) * kT + j] / r;
+          const std::size_t q = (i * D + c) * pixels_ + p;
+          mean_[q] = static_cast<float>(mu);
+          var_[q] = static_cast<float>(std::max(sum_xx[(i * D + c) * kT + j] / r - mu * mu, floor_var));
+        }
+      }
+    }
+  }
+}
+
+template <int D>
+BackgroundModel BackgroundLearner<D>::Run(std::string name, BackgroundLearnSummary* summary) {
+  Timer timer;
+  learn_threshold_ = !options_.log_threshold.has_value();
+  const int n = static_cast<int>(frames_.size());
+  // Smallest frame count that gives every period a training frame (and one held-back frame).
+  auto enough = [&](int count) {
+    std::vector<int> training(k_, 0);
+    int holdout = 0;
+    for (int f = 0; f < count; ++f) {
+      const int period = static_cast<int>(static_cast<std::int64_t>(f) * k_ / count);
+      if (learn_threshold_ && f % options_.holdout_every == options_.holdout_every - 1) {
+        ++holdout;
+      } else {
+        ++training[period];
+      }
+    }
+    return (!learn_threshold_ || holdout > 0) &&
+           *std::min_element(training.begin(), training.end()) > 0;
+  };
+  if (!enough(n)) {
+    int needed = std::max(n, 1);
+    while (!enough(needed)) ++needed;
+    MARKERLESS_THROW(InvalidInputError,
+                     "background model '{}': {} background frame(s) given, {} needed for {} "
+                     "period(s){}",
+                     name, n, needed, k_,
+                     learn_threshold_ ? fmt::format(" with every {}th frame held back to learn "
+                                                    "the threshold", options_.holdout_every)
+                                      : std::string());
+  }
+  for (int f = 0; f < n; ++f) num_training_ += IsHoldout(f) ? 0 : 1;
+
+  mean_.assign(k_ * D * pixels_, 0.f);
+  var_.assign(k_ * D * pixels_, 0.f);
+  log_weight_.assign(k_ * pixels_, 0.f);
+  sum_x_.assign(D * pixels_, 0.0);
+  sum_xx_.assign(D * pixels_, 0.0);
+  InitialisePeriods();
+  if (k_ > 1) {
+    EmStep(/*uniform_weights=*/true, /*update_gaussians=*/false);
+    for (int it = 0; it < options_.em_iterations; ++it) EmStep(false, true);
+  } else {
+    std::fill(log_weight_.begin(), log_weight_.end(), 0.f);
+  }
+  sum_x_ = {};
+  sum_xx_ = {};
+
+  // Pack into tiles: u_q = round(128 u), r_q = round(65535 sigma_ref / sigma) and
+  // a_i = log eta_i - sum_c log sigma_c - d/2 log(2 pi) from the quantised sigma, so that Sigma()
+  // and a_i agree exactly.
+  constexpr int kB = BackgroundModel::kTilePixels;
+  BackgroundModel model;
+  model.name_ = std::move(name);
+  model.width_ = width_;
+  model.height_ = height_;
+  model.channels_ = D;
+  model.components_ = k_;
+  model.sigma_ref_ = options_.min_sigma;
+  model.shadow_ = options_.shadow;
+  const std::size_t tiles = (pixels_ + kB - 1) / kB;
+  model.fixed_.assign(tiles * k_ * 2 * D * kB, 1);  // padding lanes: u_q = r_q = 1, a = 0
+  model.log_terms_.assign(tiles * k_ * kB, 0.f);
+  double log_p_bound = -std::numeric_limits<double>::infinity();
+  for (std::size_t p = 0; p < pixels_; ++p) {
+    const int pixel = static_cast<int>(p);
+    for (int i = 0; i < k_; ++i) {
+      double sum_log_sigma = 0;
+      for (int c = 0; c < D; ++c) {
+        const std::size_t q = (i * D + c) * pixels_ + p;
+        const double u_q = std::clamp(std::round(128.0 * mean_[q]), 0.0, 128.0 * 255);
+        const double sigma = std::sqrt(double(var_[q]));
+        const double r_q = std::clamp(std::round(65535.0 * options_.min_sigma / sigma), 1.0, 65535.0);
+        model.fixed_[model.FixedIndex(pixel, i, c)] = static_cast<std::uint16_t>(u_q);
+        model.fixed_[model.FixedIndex(pixel, i, D + c)] = static_cast<std::uint16_t>(r_q);
+        sum_log_sigma += std::log(65535.0 * options_.min_sigma / r_q);
+      }
+      const double a = log_weight_[i * pixels_ + p] - sum_log_sigma - 0.5 * D * kLog2Pi;
+      model.log_terms_[model.LogTermIndex(pixel, i)] = static_cast<float>(a);
+      log_p_bound = std::max(log_p_bound, a);
+    }
+  }
+  log_p_bound += std::log(double(k_)) + 1e-3;
+  mean_ = {};
+  var_ = {};
+  log_weight_ = {};
+
+  BackgroundLearnSummary s;
+  s.num_frames = n;
+  s.num_training_frames = num_training_;
+  s.num_holdout_frames = n - num_training_;
+  if (learn_threshold_) {
+    // log C = the false_positive_rate quantile of log p over the held-back pixels.
+    const double low = log_p_bound - kHistogramRangeNats;
+    const int bins = static_cast<int>(kHistogramRangeNats * BackgroundModel::kHistogramBinsPerNat);
+    std::vector<std::int64_t> histogram(bins, 0);
+    FloatImage log_p(width_, height_);
+    GrayImage mask(width_, height_);
+    std::int64_t total = 0;
+    for (int f = 0; f < n; ++f) {
+      if (!IsHoldout(f)) continue;
+      model.ClassifyImpl<D>(frames_[f], mask.data.data(), log_p.data.data());
+      for (float v : log_p.data) {
+        const int bin = static_cast<int>((v - low) * BackgroundModel::kHistogramBinsPerNat);
+        ++histogram[std::clamp(bin, 0, bins - 1)];
+      }
+      total += static_cast<std::int64_t>(pixels_);
+    }
+    const double target = options_.false_positive_rate * static_cast<double>(total);
+    double below = 0;
+    int bin = 0;
+    while (bin < bins - 1 && below + histogram[bin] < target) below += histogram[bin++];
+    const double fraction = histogram[bin] > 0 ? (target - below) / histogram[bin] : 0.0;
+    model.log_threshold_ =
+        bin == 0 ? low : low + (bin + fraction) / BackgroundModel::kHistogramBinsPerNat;
+    // The fraction actually achieved on the held-back frames (exact, with the final log C).
+    std::int64_t false_positives = 0;
+    const ShadowSuppressionOptions no_shadow;  // the rate is that of the density test alone
+    const ShadowSuppressionOptions shadow = model.shadow_;
+    model.shadow_ = no_shadow;
+    for (int f = 0; f < n; ++f) {
+      if (!IsHoldout(f)) continue;
+      false_positives += model.ClassifyImpl<D>(frames_[f], mask.data.data(), nullptr).foreground_pixels;
+    }
+    model.shadow_ = shadow;
+    s.holdout_false_positive_rate = double(false_positives) / static_cast<double>(total);
+    s.threshold_learned = true;
+  } else {
+    model.log_threshold_ = *options_.log_threshold;
+  }
+  s.log_threshold = model.log_threshold_;
+  s.seconds = timer.ElapsedSeconds();
+  if (summary != nullptr) *summary = s;
+  return model;
+}
+
+namespace {
+
+template <typename ImageT>
+void CheckLearnFrames(const std::string& name, std::span<const ImageT> frames) {
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    const ImageT& frame = frames[f];
+    MARKERLESS_CHECK(frame.IsConsistent(),
+                     "background model '{}': background frame {} holds {} values, not {}x{}x{}",
+                     name, f, frame.data.size(), frame.width, frame.height, ImageT::kChannels);
+    MARKERLESS_CHECK(!frame.empty(), "background model '{}': background frame {} is empty", name, f);
+    if (frame.width != frames[0].width || frame.height != frames[0].height) {
+      MARKERLESS_THROW(InvalidInputError,
+                       "background model '{}': background frame {} is {}x{} but frame 0 is {}x{}",
+                       name, f, frame.width, frame.height, frames[0].width, frames[0].height);
+    }
+  }
+}
+
+void CheckOptions(const std::string& name, const BackgroundModelOptions& options) {
+  std::string why;
+  if (!options.Check(&why))
+    MARKERLESS_THROW(InvalidInputError, "background model '{}': {}", name, why);
+}
+
+}  // namespace
+
+BackgroundModel BackgroundModel::Learn(std::string name, std::span<const RgbImage> frames,
+                                       const BackgroundModelOptions& options,
+                                       BackgroundLearnSummary* summary) {
+  CheckOptions(name, options);
+  CheckLearnFrames(name, frames);
+  const int width = frames.empty() ? 0 : frames[0].width;
+  const int height = frames.empty() ? 0 : frames[0].height;
+  if (options.colour) {
+    std::vector<const std::uint8_t*> data;
+    for (const RgbImage& frame : frames) data.push_back(frame.data.data());
+    return BackgroundLearner<3>(options, width, height, std::move(data)).Run(std::move(name), summary);
+  }
+  std::vector<GrayImage> gray(frames.size());
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    gray[f] = GrayImage(width, height);
+    for (std::size_t p = 0; p < gray[f].NumPixels(); ++p)
+      gray[f].data[p] = Luminance(&frames[f].data[p * 3]);
+  }
+  return Learn(std::move(name), std::span<const GrayImage>(gray), options, summary);
+}
+
+BackgroundModel BackgroundModel::Learn(std::string name, std::span<const GrayImage> frames,
+                                       const BackgroundModelOptions& options,
+                                       BackgroundLearnSummary* summary) {
+  CheckOptions(name, options);
+  if (options.colour) {
+    MARKERLESS_THROW(InvalidInputError,
+                     "background model '{}': the background frames are grayscale but the model is "
+                     "colour (set colour = false for a grayscale capture)",
+                     name);
+  }
+  CheckLearnFrames(name, frames);
+  std::vector<const std::uint8_t*> data;
+  for (const GrayImage& frame : frames) data.push_back(frame.data.data());
+  const int width = frames.empty() ? 0 : frames[0].width;
+  const int height = frames.empty() ? 0 : frames[0].height;
+  return BackgroundLearner<1>(options, width, height, std::move(data)).Run(std::move(name), summary);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Classification.
+
+namespace {
+
+constexpr int kB = BackgroundModel::kTilePixels;
+
+// The kernel is compiled for the baseline ISA and, on x86-64 GCC, also for x86-64-v3 (AVX2, FMA);
+// the loader picks the best one the CPU supports (no -march=native needed).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define MARKERLESS_VECTOR_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define MARKERLESS_VECTOR_CLONES
+#endif
+
+// A view of one tile of the model.
+struct TileView {
+  const std::uint16_t* fixed;  // k x 2d planes of kB: u_q, r_q
+  const float* log_terms;      // k planes of kB: a_i
+  int k;
+  float half_k2;               // K = 1/2 (128 * 65535 sigma_ref)^-2
+};
+
+// Lanes [0, n) of a tile: x (channel planes, scaled by 128; luma when InC = 3 and D = 1) and
+// m = max_i t_i, t_i = a_i - K sum_c ((128 x_c - u_q) r_q)^2. Loops written for auto-vectorisation.
+template <int D, int InC>
+MARKERLESS_VECTOR_CLONES void TileMaxTerm(const std::uint8_t* __restrict in, int n, TileView tile,
+                                          float* __restrict x, float* __restrict m) {
+  if constexpr (InC == D) {
+    for (int j = 0; j < n; ++j)
+      for (int c = 0; c < D; ++c) x[c * kB + j] = 128.0f * static_cast<float>(in[j * D + c]);
+  } else {
+    static_assert(InC == 3 && D == 1);
+    for (int j = 0; j < n; ++j) x[j] = 128.0f * static_cast<float>(Luminance(in + 3 * j));
+  }
+  for (int j = 0; j < n; ++j) m[j] = -std::numeric_limits<float>::infinity();
+  for (int i = 0; i < tile.k; ++i) {
+    const std::uint16_t* __restrict q = tile.fixed + i * 2 * D * kB;
+    const float* __restrict a = tile.log_terms + i * kB;
+    const float half_k2 = tile.half_k2;
+    for (int j = 0; j < n; ++j) {
+      float acc = 0;
+      for (int c = 0; c < D; ++c) {
+        const float w = (x[c * kB + j] - static_cast<float>(q[c * kB + j])) *
+                        static_cast<float>(q[(D + c) * kB + j]);
+        acc += w * w;
+      }
+      const float t = a[j] - half_k2 * acc;
+      m[j] = t > m[j] ? t : m[j];
+    }
+  }
+}
+
+// Exact log p of lane j (x scaled by 128, as above): log-sum-exp of the terms t_i computed as
+// the kernel does.
+template <int D>
+float ExactLogP(const TileView& tile, int j, const float* x) {
+  float term[BackgroundModel::kMaxComponents];
+  float m = -std::numeric_limits<float>::infinity();
+  for (int i = 0; i < tile.k; ++i) {
+    const std::uint16_t* q = tile.fixed + i * 2 * D * kB;
+    float acc = 0;
+    for (int c = 0; c < D; ++c) {
+      const float w = (x[c * kB + j] - static_cast<float>(q[c * kB + j])) * static_cast<float>(q[(D + c) * kB + j]);
+      acc += w * w;
+    }
+    term[i] = tile.log_terms[i * kB + j] - tile.half_k2 * acc;
+    m = std::max(m, term[i]);
+  }
+  float sum = 0;
+  for (int i = 0; i < tile.k; ++i) sum += std::exp(term[i] - m);
+  return m + std::log(sum);
+}
+
+// Horprasert shadow test of lane j against every component (see the header); in units where
+// x and u are scaled by 128 and 1 / sigma by 128 * 65535 sigma_ref (alpha and CD are invariant).
+template <int D>
+bool IsShadow(const TileView& tile, int j, const float* x, const ShadowSuppressionOptions& shadow) {
+  const double max_cd2 = shadow.max_chroma_distortion * shadow.max_chroma_distortion / (2.0 * tile.half_k2);
+  for (int i = 0; i < tile.k; ++i) {
+    const std::uint16_t* q = tile.fixed + i * 2 * D * kB;
+    double num = 0, den = 0;
+    for (int c = 0; c < D; ++c) {
+      const double u = q[c * kB + j], s = q[(D + c) * kB + j];
+      num += x[c * kB + j] * u * s * s;
+      den += u * u * s * s;
+    }
+    if (!(den > 0)) continue;
+    const double alpha = num / den;
+    if (alpha < shadow.min_brightness || alpha > shadow.max_brightness) continue;
+    double cd2 = 0;
+    for (int c = 0; c < D; ++c) {
+      const double z = (x[c * kB + j] - alpha * q[c * kB + j]) * q[(D + c) * kB + j];
+      cd2 += z * z;
+    }
+    if (cd2 <= max_cd2) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+template <int D, int InC>
+ClassifyStats BackgroundModel::ClassifyImpl(const std::uint8_t* frame, std::uint8_t* mask,
+                                            float* log_p) const {
+  const int k = components_;
+  const std::size_t pixels = static_cast<std::size_t>(width_) * height_;
+  const float log_c = static_cast<float>(log_threshold_);
+  // m <= log p <= m + log k: decided without exp unless log C - log k <= m < log C.
+  const float low_c = static_cast<float>(log_threshold_ - std::log(double(k)));
+  const float half_k2 = static_cast<float>(0.5 / std::pow(128.0 * 65535.0 * sigma_ref_, 2));
+  const bool shadows = shadow_.enabled;
+  const std::uint8_t shadow_value = shadow_.mask_value;
+  const std::size_t fixed_per_tile = static_cast<std::size_t>(k) * 2 * D * kB;
+  const std::size_t terms_per_tile = static_cast<std::size_t>(k) * kB;
+  const std::size_t tiles = (pixels + kB - 1) / kB;
+  ClassifyStats stats;
+  stats.pixels = static_cast<std::int64_t>(pixels);
+
+  alignas(64) float x[D * kB];
+  alignas(64) float m[kB];
+  for (std::size_t t = 0; t < tiles; ++t) {
+    const std::size_t p0 = t * kB;
+    const int n = static_cast<int>(std::min<std::size_t>(kB, pixels - p0));
+    const TileView tile{fixed_.data() + t * fixed_per_tile, log_terms_.data() + t * terms_per_tile, k, half_k2};
+    if (t + 1 < tiles) {  // the state is streamed once per frame: prefetch the next tile
+      const char* next = reinterpret_cast<const char*>(tile.fixed + fixed_per_tile);
+      for (std::size_t b = 0; b < fixed_per_tile * sizeof(std::uint16_t); b += 64) __builtin_prefetch(next + b);
+      next = reinterpret_cast<const char*>(tile.log_terms + terms_per_tile);
+      for (std::size_t b = 0; b < terms_per_tile * sizeof(float); b += 64) __builtin_prefetch(next + b);
+    }
+    TileMaxTerm<D, InC>(frame + p0 * InC, n, tile, x, m);
+    std::uint8_t* __restrict out = mask + p0;
+    int ambiguous = 0;
+    for (int j = 0; j < n; ++j) {
+      out[j] = m[j] < log_c ? 255 : 0;
+      ambiguous += (m[j] < log_c) & (m[j] >= low_c);
+    }
+    if (log_p != nullptr) {
+      for (int j = 0; j < n; ++j) {
+        const float lp = ExactLogP<D>(tile, j, x);
+        log_p[p0 + j] = lp;
+        out[j] = lp < log_c ? 255 : 0;
+      }
+      stats.exact_evaluations += n;
+    } else if (ambiguous > 0) {
+      for (int j = 0; j < n; ++j) {
+        if (m[j] < log_c && m[j] >= low_c && ExactLogP<D>(tile, j, x) >= log_c) out[j] = 0;
+      }
+      stats.exact_evaluations += ambiguous;
+    }
+    int foreground = 0;
+    for (int j = 0; j < n; ++j) foreground += out[j] == 255;
+    if (shadows && foreground > 0) {
+      for (int j = 0; j < n; ++j) {
+        if (out[j] == 255 && IsShadow<D>(tile, j, x, shadow_)) {
+          out[j] = shadow_value;
+          ++stats.shadow_pixels;
+          --foreground;
+        }
+      }
+    }
+    stats.foreground_pixels += foreground;
+  }
+  return stats;
+}
+
+void BackgroundModel::CheckFrame(int width, int height, int channels, int frame_index) const {
+  MARKERLESS_CHECK(!empty(), "background model '{}' is empty (not learned)", name_);
+  if (channels == 1 && channels_ == 3) {
+    MARKERLESS_THROW(InvalidInputError,
+                     "background model '{}': {} is grayscale but the model is colour (learn a "
+                     "grayscale model, colour = false, for a grayscale capture)",
+                     name_, FrameName(frame_index));
+  }
+  if (width != width_ || height != height_) {
+    MARKERLESS_THROW(InvalidInputError,
+                     "background model '{}': {} is {}x{} but the background frames were {}x{}",
+                     name_, FrameName(frame_index), width, height, width_, height_);
+  }
+}
+
+ClassifyStats BackgroundModel::Classify(const RgbImage& frame, GrayImage* mask,
+                                        FloatImage* log_likelihood, int frame_index) const {
+  CheckFrame(frame.width, frame.height, 3, frame_index);
+  MARKERLESS_CHECK(frame.IsConsistent(), "background model '{}': {} holds {} values, not {}x{}x3",
+                   name_, FrameName(frame_index), frame.data.size(), frame.width, frame.height);
+  MARKERLESS_CHECK(mask != nullptr, "mask must not be null");
+  if (mask->width != width_ || mask->height != height_ || !mask->IsConsistent())
+    *mask = GrayImage(width_, height_);
+  float* log_p = nullptr;
+  if (log_likelihood != nullptr) {
+    if (log_likelihood->width != width_ || log_likelihood->height != height_ ||
+        !log_likelihood->IsConsistent())
+      *log_likelihood = FloatImage(width_, height_);
+    log_p = log_likelihood->data.data();
+  }
+  if (channels_ == 3) return ClassifyImpl<3, 3>(frame.data.data(), mask->data.data(), log_p);
+  // Grayscale model, colour frame: converted to luma on load, as Learn does.
+  return ClassifyImpl<1, 3>(frame.data.data(), mask->data.data(), log_p);
+}
+
+ClassifyStats BackgroundModel::Classify(const GrayImage& frame, GrayImage* mask,
+                                        FloatImage* log_likelihood, int frame_index) const {
+  CheckFrame(frame.width, frame.height, 1, frame_index);
+  MARKERLESS_CHECK(frame.IsConsistent(), "background model '{}': {} holds {} values, not {}x{}",
+                   name_, FrameName(frame_index), frame.data.size(), frame.width, frame.height);
+  MARKERLESS_CHECK(mask != nullptr, "mask must not be null");
+  if (mask->width != width_ || mask->height != height_ || !mask->IsConsistent())
+    *mask = GrayImage(width_, height_);
+  float* log_p = nullptr;
+  if (log_likelihood != nullptr) {
+    if (log_likelihood->width != width_ || log_likelihood->height != height_ ||
+        !log_likelihood->IsConsistent())
+      *log_likelihood = FloatImage(width_, height_);
+    log_p = log_likelihood->data.data();
+  }
+  return ClassifyImpl<1, 1>(frame.data.data(), mask->data.data(), log_p);
+}
+
+void BackgroundModel::set_shadow_options(const ShadowSuppressionOptions& shadow) {
+  std::string why;
+  if (!shadow.Check(&why)) MARKERLESS_THROW(InvalidInputError, "background model '{}': {}", name_, why);
+  shadow_ = shadow;
+}
+
+std::size_t BackgroundModel::BytesPerPixel() const {
+  return static_cast<std::size_t>(components_) * (2 * channels_ * sizeof(std::uint16_t) + sizeof(float));
+}
+
+double BackgroundModel::Mean(int pixel, int component, int channel) const {
+  return fixed_[FixedIndex(pixel, component, channel)] / 128.0;
+}
+
+double BackgroundModel::Sigma(int pixel, int component, int channel) const {
+  return 65535.0 * sigma_ref_ / fixed_[FixedIndex(pixel, component, channels_ + channel)];
+}
+
+double BackgroundModel::LogTerm(int pixel, int component) const {
+  return log_terms_[LogTermIndex(pixel, component)];
+}
+
+double BackgroundModel::Weight(int pixel, int component) const {
+  double log_sigma = 0;
+  for (int c = 0; c < channels_; ++c) log_sigma += std::log(Sigma(pixel, component, c));
+  return std::exp(LogTerm(pixel, component) + log_sigma + 0.5 * channels_ * kLog2Pi);
+}
+
+double BackgroundModel::LogDensity(int pixel, std::span<const std::uint8_t> value) const {
+  MARKERLESS_CHECK(static_cast<int>(value.size()) == channels_, "LogDensity: {} values for {} channels",
+                   value.size(), channels_);
+  double term[kMaxComponents];
+  double m = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < components_; ++i) {
+    double acc = 0;
+    for (int c = 0; c < channels_; ++c) {
+      const double z = (value[c] - Mean(pixel, i, c)) / Sigma(pixel, i, c);
+      acc += z * z;
+    }
+    term[i] = LogTerm(pixel, i) - 0.5 * acc;
+    m = std::max(m, term[i]);
+  }
+  double sum = 0;
+  for (int i = 0; i < components_; ++i) sum += std::exp(term[i] - m);
+  return m + std::log(sum);
+}
+
+}  // namespace markerless
