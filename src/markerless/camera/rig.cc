@@ -194,3 +194,27 @@ Rig MakePresetRig(std::string_view spec, int width, int height) {
 }
 
 }  // namespace markerless
+
+namespace markerless {
+
+Eigen::Vector3d RigGazePoint(const Rig& rig) {
+  MARKERLESS_CHECK(rig.NumCameras() >= 2, "the gaze point needs at least 2 cameras, the rig has {}",
+                   rig.NumCameras());
+  // Least squares over the optical axes x = c + s d: minimise sum_k |(I - d_k d_k^T)(p - c_k)|^2,
+  // i.e. solve (sum_k P_k) p = sum_k P_k c_k with P_k = I - d_k d_k^T.
+  Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d right = Eigen::Vector3d::Zero();
+  for (const Camera& camera : rig.cameras) {
+    const Eigen::Vector3d d = camera.ViewDirectionInWorld();
+    const Eigen::Matrix3d projector = Eigen::Matrix3d::Identity() - d * d.transpose();
+    normal += projector;
+    right += projector * camera.CentreInWorld();
+  }
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(normal, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Vector3d singular = svd.singularValues();
+  MARKERLESS_CHECK(singular(2) > 1e-6 * singular(0),
+                   "the cameras' optical axes are (nearly) parallel: no single gaze point");
+  return svd.solve(right);
+}
+
+}  // namespace markerless

@@ -72,4 +72,9 @@ Rig MakePresetRig(std::string_view spec, int width, int height);
 // True when `spec` starts with "ring:" (so it names a preset, not a calibration file).
 bool IsPresetRigSpec(std::string_view spec);
 
+// The point nearest (least squares) to every camera's optical axis: where a rig looks, e.g. the
+// centre of its capture volume [m, world]. InvalidInputError for fewer than 2 cameras or
+// (nearly) parallel axes.
+Eigen::Vector3d RigGazePoint(const Rig& rig);
+
 }  // namespace markerless

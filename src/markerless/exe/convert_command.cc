@@ -74,7 +74,12 @@ std::pair<int, int> ParseFrameRange(const std::string& text, int num_frames) {
                      "frame range '{}' is not of the form A:B (0-based, B excluded, e.g. 0:100, "
                      "120:, :50)",
                      text);
-  if (*first >= *last || *last > num_frames)
+  if (*last > num_frames)
+    MARKERLESS_THROW(InvalidInputError,
+                     "frame range '{}' runs past the end of the motion: it has {} frames (0:{} is "
+                     "all)",
+                     text, num_frames, num_frames);
+  if (*first >= *last)
     MARKERLESS_THROW(InvalidInputError,
                      "frame range '{}' selects no frames of a motion with {} frames (0:{} is all)",
                      text, num_frames, num_frames);

@@ -109,8 +109,13 @@ int RunSegment(int argc, char** argv) {
       ->excludes(threshold_option);
   bool no_cleanup = false;
   app.add_flag("--no-cleanup", no_cleanup, "Write the raw masks (no morphology, blobs, holes)");
-  app.add_flag("--shadows", segmenter.model.shadow.enabled,
-               "Suppress shadows (darker pixels of the background's chromaticity)");
+  bool no_shadows = false;
+  app.add_flag("--no-shadows", no_shadows,
+               "Do not suppress shadows (by default darker pixels of the background's "
+               "chromaticity are background)");
+  bool no_gain = false;
+  app.add_flag("--no-gain", no_gain,
+               "Do not compensate each frame's global gain (auto-exposure, flicker)");
   app.add_option("--colour", options.colour_mode,
                  "Model colour: auto (grayscale model for cameras whose background frames have R = "
                  "G = B), colour, gray")
@@ -125,10 +130,12 @@ int RunSegment(int argc, char** argv) {
   app.footer(
       "Examples:\n"
       "  markerless segment walk_capture --eval\n"
-      "  markerless segment walk_capture --shadows --fpr 1e-5 --out walk_masks --overwrite");
+      "  markerless segment walk_capture --no-shadows --fpr 1e-5 --out walk_masks --overwrite");
   CLI11_PARSE(app, argc, argv);
   if (threshold) segmenter.model.log_threshold = *threshold;
   segmenter.cleanup = !no_cleanup;
+  if (no_shadows) segmenter.model.shadow.enabled = false;
+  if (no_gain) segmenter.model.gain.enabled = false;
 
   std::unique_ptr<ProgressBar> bar;
   const SegmentCommandResult result = RunSegmentImpl(options, [&bar](int done, int total) {

@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "markerless/body/builtin_motion.h"
+#include "markerless/camera/rig.h"
 #include "markerless/exe/commands.h"
 #include "markerless/exe/convert_command.h"
 #include "markerless/io/body_file.h"
@@ -162,6 +163,15 @@ SynthSummary RunSynthImpl(const SynthCommandOptions& options,
   synth.first_frame = first;
   synth.last_frame = end - 1;
   const Rig rig = LoadSynthRig(options.rig, synth.width, synth.height, synth.world_up);
+  if (!IsPresetRigSpec(options.rig) && options.offset.empty() && !options.no_centre &&
+      rig.NumCameras() >= 2) {
+    const Eigen::Vector3d gaze = RigGazePoint(rig);
+    synth.centre_motion = true;
+    synth.motion_offset_m = gaze - synth.world_up * synth.world_up.dot(gaze);
+    synth.provenance["placement"] = fmt::format(
+        "centred over ({:.3f}, {:.3f}, {:.3f}) m, the floor point below the rig's gaze point",
+        synth.motion_offset_m.x(), synth.motion_offset_m.y(), synth.motion_offset_m.z());
+  }
   const BodyModel body = LoadSynthBody(options, motion.data.skeleton);
 
   synth.provenance["command_line"] = options.command_line;
@@ -255,7 +265,11 @@ int RunSynth(int argc, char** argv) {
                  "X,Y,Z [m]: move the placed motion in the rig world");
   app.add_flag("--centre", synth.centre_motion,
                "Move the motion along the floor so the middle of its root path is over the "
-               "origin");
+               "origin (plus --offset). With a calibration-file rig this is the default, over the "
+               "floor point below the rig's gaze point (nearest all optical axes), unless "
+               "--offset or --no-centre is given");
+  app.add_flag("--no-centre", options.no_centre,
+               "Calibration-file rigs: place the motion as it is (plus --offset)");
   app.add_option("--seed", synth.seed, "Seed of every random draw")->capture_default_str();
   app.add_option("--threads", synth.threads, "Worker threads (0: all cores); output identical")
       ->check(CLI::NonNegativeNumber)
@@ -273,9 +287,14 @@ int RunSynth(int argc, char** argv) {
   options.command_line = "markerless synth";
   for (int i = 1; i < argc; ++i) options.command_line += " " + QuoteArgument(argv[i]);
 
+  // The bar starts on the first report (the total is known only after loading), with done = 0,
+  // so its rate counts from the start of rendering.
   std::unique_ptr<ProgressBar> bar;
   const SynthSummary summary = RunSynthImpl(options, [&bar](int done, int total) {
-    if (!bar) bar = std::make_unique<ProgressBar>("synth", total);
+    if (!bar) {
+      bar = std::make_unique<ProgressBar>("synth", total);
+      if (done == 0) return;
+    }
     bar->Update(done);
   });
   if (bar) bar->Finish();

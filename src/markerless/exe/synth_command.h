@@ -31,6 +31,10 @@ struct SynthCommandOptions {
   std::string size = "640x480";         // WxH for preset rigs (a calibration file keeps its sizes)
   std::string calib_error;              // "ROT_DEG,TRANS_MM,FOCAL_FRACTION"; empty: none
   std::string offset;                   // "X,Y,Z" [m] added to the placed motion; empty: none
+  // Placement for calibration-file rigs (presets look at the origin, where motions are): unless
+  // --offset or --no-centre is given, the motion's root path is centred over the floor point
+  // below the rig's gaze point (camera/rig.h RigGazePoint), so that the actor is in view.
+  bool no_centre = false;
   BodySourceOptions source;             // --makehuman-dir, --bvh-scale
   std::filesystem::path out;            // the capture folder
   SynthOptions synth;                   // everything else (rate, seed, noise, overwrite, ...)

@@ -42,6 +42,21 @@ bool ShadowSuppressionOptions::Check(std::string* why) const {
   return true;
 }
 
+bool GainCompensationOptions::Check(std::string* why) const {
+  auto fail = [&](std::string message) {
+    if (why != nullptr) *why = std::move(message);
+    return false;
+  };
+  if (grid_step < 1) return fail(fmt::format("gain grid_step {} must be >= 1", grid_step));
+  if (!(max_gain_change > 0 && max_gain_change < 4))
+    return fail(fmt::format("gain max_gain_change {} must be in (0, 4)", max_gain_change));
+  if (!(min_level >= 0 && min_level < 255))
+    return fail(fmt::format("gain min_level {} must be in [0, 255)", min_level));
+  if (!(min_sample_fraction >= 0 && min_sample_fraction <= 1))
+    return fail(fmt::format("gain min_sample_fraction {} must be in [0, 1]", min_sample_fraction));
+  return true;
+}
+
 bool BackgroundModelOptions::Check(std::string* why) const {
   auto fail = [&](std::string message) {
     if (why != nullptr) *why = std::move(message);
@@ -58,7 +73,7 @@ bool BackgroundModelOptions::Check(std::string* why) const {
   if (holdout_every < 2) return fail(fmt::format("holdout_every {} must be >= 2", holdout_every));
   if (log_threshold && !std::isfinite(*log_threshold))
     return fail(fmt::format("log_threshold {} must be finite", *log_threshold));
-  return shadow.Check(why);
+  return shadow.Check(why) && gain.Check(why);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -287,6 +302,7 @@ BackgroundModel BackgroundLearner<D>::Run(std::string name, BackgroundLearnSumma
   model.components_ = k_;
   model.sigma_ref_ = options_.min_sigma;
   model.shadow_ = options_.shadow;
+  model.gain_ = options_.gain;
   const std::size_t tiles = (pixels_ + kB - 1) / kB;
   model.fixed_.assign(tiles * k_ * 2 * D * kB, 1);  // padding lanes: u_q = r_q = 1, a = 0
   model.log_terms_.assign(tiles * k_ * kB, 0.f);
@@ -451,17 +467,17 @@ struct TileView {
   float half_k2;               // K = 1/2 (128 * 65535 sigma_ref)^-2
 };
 
-// Lanes [0, n) of a tile: x (channel planes, scaled by 128; luma when InC = 3 and D = 1) and
+// Lanes [0, n) of a tile: x (channel planes, scaled by scale = 128 / g, g the frame's gain; luma when InC = 3 and D = 1) and
 // m = max_i t_i, t_i = a_i - K sum_c ((128 x_c - u_q) r_q)^2. Loops written for auto-vectorisation.
 template <int D, int InC>
 MARKERLESS_VECTOR_CLONES void TileMaxTerm(const std::uint8_t* __restrict in, int n, TileView tile,
-                                          float* __restrict x, float* __restrict m) {
+                                          float scale, float* __restrict x, float* __restrict m) {
   if constexpr (InC == D) {
     for (int j = 0; j < n; ++j)
-      for (int c = 0; c < D; ++c) x[c * kB + j] = 128.0f * static_cast<float>(in[j * D + c]);
+      for (int c = 0; c < D; ++c) x[c * kB + j] = scale * static_cast<float>(in[j * D + c]);
   } else {
     static_assert(InC == 3 && D == 1);
-    for (int j = 0; j < n; ++j) x[j] = 128.0f * static_cast<float>(Luminance(in + 3 * j));
+    for (int j = 0; j < n; ++j) x[j] = scale * static_cast<float>(Luminance(in + 3 * j));
   }
   for (int j = 0; j < n; ++j) m[j] = -std::numeric_limits<float>::infinity();
   for (int i = 0; i < tile.k; ++i) {
@@ -531,6 +547,53 @@ bool IsShadow(const TileView& tile, int j, const float* x, const ShadowSuppressi
 }  // namespace
 
 template <int D, int InC>
+double BackgroundModel::EstimateGainImpl(const std::uint8_t* frame) const {
+  if (!gain_.enabled) return 1.0;
+  // Histogram of r = sum_c x_c / sum_c u_ic over [lo, hi] (GainCompensationOptions).
+  const double lo = 1.0 / (1.0 + gain_.max_gain_change), hi = 1.0 + gain_.max_gain_change;
+  const double bins_per_unit = kGainBins / (hi - lo);
+  const double min_sum_u = 128.0 * D * gain_.min_level;  // in u_q units
+  std::array<std::int32_t, kGainBins> histogram{};
+  std::int64_t samples = 0, used = 0;
+  const int step = gain_.grid_step;
+  for (int y = step / 2; y < height_; y += step) {
+    for (int x = step / 2; x < width_; x += step) {
+      const int p = y * width_ + x;
+      double sum_x = 0;
+      if constexpr (InC == D) {
+        for (int c = 0; c < D; ++c) sum_x += frame[static_cast<std::size_t>(p) * D + c];
+      } else {
+        sum_x = Luminance(frame + static_cast<std::size_t>(p) * 3);
+      }
+      sum_x *= 128.0;
+      ++samples;
+      double best = -1, best_distance = std::numeric_limits<double>::infinity();
+      for (int i = 0; i < components_; ++i) {
+        double sum_u = 0;
+        for (int c = 0; c < D; ++c) sum_u += fixed_[FixedIndex(p, i, c)];
+        if (sum_u < min_sum_u) continue;
+        const double r = sum_x / sum_u;
+        if (std::abs(r - 1.0) < best_distance) {
+          best_distance = std::abs(r - 1.0);
+          best = r;
+        }
+      }
+      if (best < lo || best > hi) continue;
+      ++histogram[std::min(kGainBins - 1, static_cast<int>((best - lo) * bins_per_unit))];
+      ++used;
+    }
+  }
+  if (used == 0 || used < gain_.min_sample_fraction * static_cast<double>(samples)) return 1.0;
+  // Median, linearly interpolated inside its bin.
+  const double half = 0.5 * static_cast<double>(used);
+  double below = 0;
+  int bin = 0;
+  while (bin < kGainBins - 1 && below + histogram[bin] < half) below += histogram[bin++];
+  const double fraction = histogram[bin] > 0 ? (half - below) / histogram[bin] : 0.5;
+  return lo + (bin + fraction) / bins_per_unit;
+}
+
+template <int D, int InC>
 ClassifyStats BackgroundModel::ClassifyImpl(const std::uint8_t* frame, std::uint8_t* mask,
                                             float* log_p) const {
   const int k = components_;
@@ -546,6 +609,8 @@ ClassifyStats BackgroundModel::ClassifyImpl(const std::uint8_t* frame, std::uint
   const std::size_t tiles = (pixels + kB - 1) / kB;
   ClassifyStats stats;
   stats.pixels = static_cast<std::int64_t>(pixels);
+  stats.gain = EstimateGainImpl<D, InC>(frame);
+  const float scale = static_cast<float>(128.0 / stats.gain);
 
   alignas(64) float x[D * kB];
   alignas(64) float m[kB];
@@ -559,7 +624,7 @@ ClassifyStats BackgroundModel::ClassifyImpl(const std::uint8_t* frame, std::uint
       next = reinterpret_cast<const char*>(tile.log_terms + terms_per_tile);
       for (std::size_t b = 0; b < terms_per_tile * sizeof(float); b += 64) __builtin_prefetch(next + b);
     }
-    TileMaxTerm<D, InC>(frame + p0 * InC, n, tile, x, m);
+    TileMaxTerm<D, InC>(frame + p0 * InC, n, tile, scale, x, m);
     std::uint8_t* __restrict out = mask + p0;
     int ambiguous = 0;
     for (int j = 0; j < n; ++j) {
@@ -646,6 +711,25 @@ ClassifyStats BackgroundModel::Classify(const GrayImage& frame, GrayImage* mask,
     log_p = log_likelihood->data.data();
   }
   return ClassifyImpl<1, 1>(frame.data.data(), mask->data.data(), log_p);
+}
+
+double BackgroundModel::EstimateGain(const RgbImage& frame) const {
+  CheckFrame(frame.width, frame.height, 3, -1);
+  MARKERLESS_CHECK(frame.IsConsistent(), "background model '{}': frame is inconsistent", name_);
+  return channels_ == 3 ? EstimateGainImpl<3, 3>(frame.data.data())
+                        : EstimateGainImpl<1, 3>(frame.data.data());
+}
+
+double BackgroundModel::EstimateGain(const GrayImage& frame) const {
+  CheckFrame(frame.width, frame.height, 1, -1);
+  MARKERLESS_CHECK(frame.IsConsistent(), "background model '{}': frame is inconsistent", name_);
+  return EstimateGainImpl<1, 1>(frame.data.data());
+}
+
+void BackgroundModel::set_gain_options(const GainCompensationOptions& gain) {
+  std::string why;
+  if (!gain.Check(&why)) MARKERLESS_THROW(InvalidInputError, "background model '{}': {}", name_, why);
+  gain_ = gain;
 }
 
 void BackgroundModel::set_shadow_options(const ShadowSuppressionOptions& shadow) {

@@ -82,6 +82,22 @@ struct ShadowSuppressionOptions {
   bool Check(std::string* why = nullptr) const;
 };
 
+// Per-frame global gain compensation (auto-exposure, sensor gain flicker). Before classifying, the
+// frame's gain g is estimated as the median over a sparse grid (every grid_step-th pixel in x and
+// y) of the ratio r = sum_c x_c / sum_c u_ic, i the component whose ratio is nearest 1; samples
+// with r outside [1 / (1 + max_gain_change), 1 + max_gain_change] (likely foreground) or with a
+// dark background (sum_c u_ic < d min_level) are left out. The median comes from a fixed
+// histogram of kGainBins bins over that range (no allocation, deterministic). Then x / g is
+// classified. g = 1 when fewer than min_sample_fraction of the grid samples are usable.
+struct GainCompensationOptions {
+  bool enabled = false;                // estimate and divide out the frame's gain (on in CaptureModelDefaults)
+  int grid_step = 8;                   // [pixels] sampling grid step, >= 1
+  double max_gain_change = 0.25;       // samples with |ratio| outside 1 (+/-) this are excluded
+  double min_level = 20.0;             // [levels] darker background samples are excluded
+  double min_sample_fraction = 0.25;   // fewer usable samples: g = 1
+  bool Check(std::string* why = nullptr) const;
+};
+
 struct BackgroundModelOptions {
   int num_components = 3;              // k: components = consecutive background periods, 1..8
   bool colour = true;                  // true: RGB, d = 3 (diagonal covariance); false: grayscale, d = 1
@@ -91,6 +107,7 @@ struct BackgroundModelOptions {
   int holdout_every = 5;               // hold back every n-th frame to learn log C (>= 2)
   std::optional<double> log_threshold; // user log C [log density]; overrides learning (no frames held back)
   ShadowSuppressionOptions shadow;                // optional shadow suppression at classification
+  GainCompensationOptions gain;                   // per-frame gain compensation at classification
   bool Check(std::string* why = nullptr) const;
 };
 
@@ -100,6 +117,7 @@ struct ClassifyStats {
   std::int64_t foreground_pixels = 0;  // final foreground (shadows excluded)
   std::int64_t shadow_pixels = 0;      // foreground by density, then called shadow
   std::int64_t exact_evaluations = 0;  // pixels that needed the exact log-sum-exp
+  double gain = 1.0;                   // the frame's estimated gain g (1 when compensation is off)
   double ForegroundFraction() const { return pixels > 0 ? double(foreground_pixels) / pixels : 0; }
 };
 
@@ -120,6 +138,7 @@ class BackgroundModel {
   static constexpr int kTilePixels = 256;
   static constexpr double kMinWeight = 1e-3;
   static constexpr int kHistogramBinsPerNat = 64;
+  static constexpr int kGainBins = 256;
 
   BackgroundModel() = default;
 
@@ -155,6 +174,12 @@ class BackgroundModel {
   void set_log_threshold(double log_c) { log_threshold_ = log_c; }
   const ShadowSuppressionOptions& shadow_options() const { return shadow_; }
   void set_shadow_options(const ShadowSuppressionOptions& shadow);
+  const GainCompensationOptions& gain_options() const { return gain_; }
+  void set_gain_options(const GainCompensationOptions& gain);
+  // The gain g of a frame (GainCompensationOptions; 1 when compensation is off). Same checks as
+  // Classify.
+  double EstimateGain(const RgbImage& frame) const;
+  double EstimateGain(const GrayImage& frame) const;
   // Classification state in bytes per pixel (k (4 d + 4)) and in total.
   std::size_t BytesPerPixel() const;
   std::size_t StateBytes() const {
@@ -175,6 +200,8 @@ class BackgroundModel {
   // D: model channels; InC: frame channels (3 with D = 1: luma on load).
   template <int D, int InC = D>
   ClassifyStats ClassifyImpl(const std::uint8_t* frame, std::uint8_t* mask, float* log_p) const;
+  template <int D, int InC = D>
+  double EstimateGainImpl(const std::uint8_t* frame) const;
   void CheckFrame(int width, int height, int channels, int frame_index) const;
   // Tile t holds pixels [t * kTilePixels, (t + 1) * kTilePixels). fixed_: per tile, component i
   // and channel c, the planes u_q (index (i * 2d + c)) and r_q (index (i * 2d + d + c)), each
@@ -193,6 +220,7 @@ class BackgroundModel {
   double sigma_ref_ = 1;  // min_sigma at learning [levels]
   double log_threshold_ = 0;
   ShadowSuppressionOptions shadow_;
+  GainCompensationOptions gain_;
   std::vector<std::uint16_t> fixed_;  // tiles x k x 2d x kTilePixels
   std::vector<float> log_terms_;      // tiles x k x kTilePixels
 };

@@ -51,6 +51,8 @@ std::string CaptureName(const Capture& capture) { return capture.dir().string();
 BackgroundModelOptions CaptureModelDefaults() {
   BackgroundModelOptions options;
   options.false_positive_rate = 1e-5;
+  options.shadow.enabled = true;  // real rigs have floor shadows
+  options.gain.enabled = true;
   return options;
 }
 

@@ -47,7 +47,7 @@ SegmentColourMode ParseSegmentColourMode(std::string_view name);
 // flicker): a low false-positive rate (gain flicker shifts every pixel of a frame a little; raw
 // F1 0.966 at 1e-4, 0.982 at 1e-5 on the procedural room at 320x240) and a gentler clean-up
 // (closing radius 2 and holes up to 0.2% of the image merge arms with the torso).
-BackgroundModelOptions CaptureModelDefaults();       // BackgroundModelOptions, fpr 1e-5
+BackgroundModelOptions CaptureModelDefaults();       // fpr 1e-5, shadow suppression and gain on
 MaskCleanupOptions CaptureCleanupDefaults();         // closing 1, holes <= 0.03% of W * H
 
 struct CaptureSegmenterOptions {

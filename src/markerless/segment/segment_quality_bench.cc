@@ -15,6 +15,7 @@
 // it is 255 (mask_metrics.h); counts are summed over all frames and cameras.
 //
 // Usage: segment_quality_bench [--size WxH] [--frames N] [--work DIR] [--dump DIR]
+//   [--fpr F] [--min-sigma S] [--opening R] [--closing R] [--max-hole F] [--keep F] [--no-gain]
 //   --dump DIR writes frame, ground truth and masks of a few frames as PNG for inspection.
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -150,6 +151,10 @@ int Main(int argc, char** argv) {
       config.cleanup.closing_radius = std::stoi(next());
     } else if (arg == "--max-hole") {
       config.cleanup.max_hole_area_fraction = std::stod(next());
+    } else if (arg == "--keep") {
+      config.cleanup.keep_fraction_of_largest = std::stod(next());
+    } else if (arg == "--no-gain") {
+      config.model.gain.enabled = false;
     } else if (arg == "--verbose") {
       config.verbose = true;
     } else if (arg == "--dump") {
@@ -171,10 +176,11 @@ int Main(int argc, char** argv) {
   cv::setNumThreads(1);
   std::printf("Segmentation quality, %dx%d, 4 cameras x %d frames, noise sigma 2, 3 x 20 "
               "background frames; model fpr %g, min_sigma %g; clean-up opening %d closing %d "
-              "max hole %g\n\n",
+              "max hole %g keep %g; gain compensation %s\n\n",
               config.width, config.height, config.frames, config.model.false_positive_rate,
               config.model.min_sigma, config.cleanup.opening_radius, config.cleanup.closing_radius,
-              config.cleanup.max_hole_area_fraction);
+              config.cleanup.max_hole_area_fraction, config.cleanup.keep_fraction_of_largest,
+              config.model.gain.enabled ? "on" : "off");
   std::printf("| capture             | method                 | precision | recall |   F1   |  IoU   |\n");
   std::printf("|---------------------|------------------------|-----------|--------|--------|--------|\n");
   Speed speed;

@@ -516,7 +516,8 @@ ProceduralScene::ProceduralScene(const Rig& rig, const ProceduralSceneOptions& o
     if (!(ch > 0)) {
       MARKERLESS_THROW(InvalidInputError,
                        "procedural scene: camera '{}' is at height {} m, not above the floor "
-                       "(world_up . x = 0 with world_up = ({}, {}, {}))",
+                       "(world_up . x = 0 with world_up = ({}, {}, {})); is the rig's world up "
+                       "another axis (markerless synth --rig-up z)?",
                        camera.name, ch, frame.up.x(), frame.up.y(), frame.up.z());
     }
     half_size = std::max({half_size, std::abs(c.dot(frame.e1)) + 0.5, std::abs(c.dot(frame.e2)) + 0.5});

@@ -97,11 +97,18 @@ std::string SynthOptions::Check() const {
 }
 
 std::string SynthSummary::ToString() const {
-  return fmt::format(
+  std::string text = fmt::format(
       "synthesized {} frames x {} cameras (+{} background frames each) in {:.1f} s; "
-      "ground-truth joints inside their mask: {:.2f}% of {}; wrote {}",
+      "ground-truth joints inside their mask: {:.2f}% of {} in the image ({:.1f}% of {} joint "
+      "views); wrote {}",
       frames, cameras, background_frames, seconds, 100.0 * mask_joint_hit_rate, joints_in_image,
-      out.string());
+      joint_views > 0 ? 100.0 * joints_in_image / joint_views : 0.0, joint_views, out.string());
+  for (std::size_t k = 0; k < actor_visible_fraction.size(); ++k)
+    if (actor_visible_fraction[k] < 0.5)
+      text += fmt::format("\nwarning: camera {} sees the actor in only {:.0f}% of the frames "
+                          "(check the placement: --centre, --offset, --rig-up)",
+                          k, 100.0 * actor_visible_fraction[k]);
+  return text;
 }
 
 std::uint64_t SynthStreamId(SynthStream purpose, std::uint64_t index, std::uint64_t camera) {
@@ -319,9 +326,12 @@ SynthSummary SynthesizeCapture(const Skeleton& skeleton, const Motion& motion,
       low = low.cwiseMin(root_in_world);
       high = high.cwiseMax(root_in_world);
     }
+    // The middle of the root path goes over the origin plus the offset's floor component.
+    const auto along_floor = [&](const Eigen::Vector3d& x) -> Eigen::Vector3d {
+      return x - options.world_up * options.world_up.dot(x);
+    };
     const Eigen::Vector3d middle = 0.5 * (low + high);
-    const Eigen::Vector3d along_floor = middle - options.world_up * options.world_up.dot(middle);
-    world_from_motion.pretranslate(-along_floor);
+    world_from_motion.pretranslate(-along_floor(middle) + along_floor(options.motion_offset_m));
   }
   const Motion placed = PlaceMotion(skeleton, selected, world_from_motion);
   const EvalJointSet eval_joints = MakeEvalJointSet(skeleton);
@@ -369,9 +379,11 @@ SynthSummary SynthesizeCapture(const Skeleton& skeleton, const Motion& motion,
 
   const int total_items = (num_frames + num_background) * num_cameras;
   int done_items = 0;
+  if (progress) progress(0, total_items);  // rendering starts
   std::vector<std::array<Eigen::Vector3d, kNumEvalJoints>> joints(num_frames);
   std::vector<std::int64_t> in_image(static_cast<std::size_t>(num_frames) * num_cameras, 0);
   std::vector<std::int64_t> in_mask(in_image.size(), 0);
+  std::vector<std::uint8_t> actor_visible(in_image.size(), 0);
 
   tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
   tbb::enumerable_thread_specific<SkinningScratch> skin_scratch(
@@ -420,6 +432,8 @@ SynthSummary SynthesizeCapture(const Skeleton& skeleton, const Motion& motion,
         }
         in_image[static_cast<std::size_t>(frame) * num_cameras + camera_index] = inside;
         in_mask[static_cast<std::size_t>(frame) * num_cameras + camera_index] = hits;
+        actor_visible[static_cast<std::size_t>(frame) * num_cameras + camera_index] =
+            scratch.mask.Count() > 0;
       });
     });
     done_items += block_size * num_cameras;
@@ -463,6 +477,11 @@ SynthSummary SynthesizeCapture(const Skeleton& skeleton, const Motion& motion,
   summary.source_frames = source_frames;
   summary.out = out;
   std::int64_t hits = 0;
+  summary.joint_views =
+      static_cast<std::int64_t>(num_frames) * num_cameras * kNumEvalJoints;
+  summary.actor_visible_fraction.assign(num_cameras, 0.0);
+  for (std::size_t k = 0; k < actor_visible.size(); ++k)
+    summary.actor_visible_fraction[k % num_cameras] += actor_visible[k] / double(num_frames);
   for (std::size_t k = 0; k < in_image.size(); ++k) {
     summary.joints_in_image += in_image[k];
     hits += in_mask[k];

@@ -93,6 +93,10 @@ struct SynthSummary {
   double mask_joint_hit_rate = 0;   // fraction of (joint, view, frame) projecting into the image
                                     // whose pixel is set in the ground-truth mask
   std::int64_t joints_in_image = 0; // the denominator of mask_joint_hit_rate
+  std::int64_t joint_views = 0;     // all (joint, view, frame), in the image or not
+  // Per camera: the fraction of frames whose ground-truth mask is not empty. ToString warns
+  // about cameras that see the actor in fewer than half of the frames (a placement problem).
+  std::vector<double> actor_visible_fraction;
   std::vector<int> source_frames;   // source frame of each output frame
   std::filesystem::path out;
   std::string ToString() const;     // one line for the terminal
