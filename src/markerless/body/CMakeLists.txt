@@ -7,7 +7,7 @@ markerless_add_library(body
   PUBLIC_LINK markerless_geometry Eigen3::Eigen)
 
 markerless_add_test(body kinematics_test SOURCES kinematics_test.cc LINK markerless_body)
-markerless_add_test(body skinning_test SOURCES skinning_test.cc LINK markerless_body)
+markerless_add_test(body skinning_test SOURCES skinning_test.cc LINK markerless_body markerless_allocation_counter)
 markerless_add_test(body body_model_test SOURCES body_model_test.cc LINK markerless_body)
 markerless_add_test(body body_builders_test SOURCES body_builders_test.cc LINK markerless_body)
 markerless_add_test(body joint_map_test SOURCES joint_map_test.cc LINK markerless_body)

@@ -2,70 +2,15 @@
 
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
 #include <cstdlib>
-#include <new>
 #include <thread>
 
 #include "markerless/body/body_builders.h"
 #include "markerless/body/humanoid.h"
+#include "markerless/util/allocation_counter.h"
 #include "markerless/util/error.h"
 #include "markerless/util/random.h"
-
-// GCC warns about free() on memory from the (replaced) operator new, which is what it is here.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-// --- Allocation counting -------------------------------------------------------------------
-// Every operator new of the program is counted; outside sanitizer builds malloc/calloc/realloc
-// are interposed too, which also catches Eigen's aligned_malloc (it calls std::malloc).
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void* operator new(std::size_t size, std::align_val_t align) {
-  ++g_allocations;
-  const std::size_t alignment = static_cast<std::size_t>(align);
-  if (void* p = std::aligned_alloc(alignment, (size + alignment - 1) / alignment * alignment))
-    return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size, std::align_val_t align) { return operator new(size, align); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-
-#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__) && defined(__GLIBC__)
-#define MARKERLESS_COUNT_MALLOC 1
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* malloc(std::size_t size) {
-  ++g_allocations;
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t count, std::size_t size) {
-  ++g_allocations;
-  return __libc_calloc(count, size);
-}
-void* realloc(void* p, std::size_t size) {
-  ++g_allocations;
-  return __libc_realloc(p, size);
-}
-}
-#endif
 
 namespace markerless {
 namespace {
@@ -208,20 +153,22 @@ TEST(Skinning, PoseSkinAllocatesNothingAfterWarmUp) {
   PoseSkin(model, frames[0], &scratch);
   ComputeSkinNormals(model, &scratch);
   // Sanity: the counter does see allocations.
-  const long before_probe = g_allocations.load();
-  { std::vector<int> probe(100); (void)probe; }
-#ifdef MARKERLESS_COUNT_MALLOC
-  { JointTransforms probe(3); (void)probe; }
-  EXPECT_GE(g_allocations.load() - before_probe, 2);
-#else
-  EXPECT_GE(g_allocations.load() - before_probe, 1);
-#endif
-  const long before = g_allocations.load();
+  {
+    const testing::AllocationCountScope probe_scope;
+    { std::vector<int> probe(100); (void)probe; }
+    if (testing::CountsMalloc()) {
+      { JointTransforms probe(3); (void)probe; }  // Eigen's aligned_malloc -> std::malloc
+      EXPECT_GE(probe_scope.count(), 2);
+    } else {
+      EXPECT_GE(probe_scope.count(), 1);
+    }
+  }
+  const testing::AllocationCountScope scope;
   for (const Eigen::VectorXd& frame : frames) {
     PoseSkin(model, frame, &scratch);
     ComputeSkinNormals(model, &scratch);
   }
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(scope.count(), 0);
 }
 
 TEST(Skinning, SharedModelFromTwoThreadsMatchesSingleThreaded) {

@@ -6,7 +6,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
-#include <new>
 #include <string>
 #include <numbers>
 
@@ -15,29 +14,10 @@
 #include "markerless/body/skinning.h"
 #include "markerless/geometry/rotation.h"
 #include "markerless/image/image_io.h"
+#include "markerless/util/allocation_counter.h"
 #include "markerless/util/error.h"
 #include "markerless/util/random.h"
 #include "markerless/util/testing.h"
-
-// Heap allocations through operator new, counted while g_count_allocations is set (for the
-// no-allocation test). Not replaced under sanitizers, which have their own.
-namespace {
-bool g_count_allocations = false;
-std::size_t g_allocations = 0;
-}  // namespace
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define MARKERLESS_COUNTS_ALLOCATIONS 0
-#else
-#define MARKERLESS_COUNTS_ALLOCATIONS 1
-void* operator new(std::size_t size) {
-  if (g_count_allocations) ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-// noinline: GCC warns about free() of operator new's pointers where it inlines these.
-__attribute__((noinline)) void operator delete(void* p) noexcept { std::free(p); }
-__attribute__((noinline)) void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-#endif
 
 namespace markerless {
 namespace {
@@ -722,16 +702,19 @@ TEST(MeshPainter, SecondCallAtTheSameSizeAllocatesNothing) {
                          raster.normal.data.data(), raster.back_facing.data()};
   const std::size_t capacity[4] = {raster.depth.data.capacity(), raster.triangle.data.capacity(),
                                    raster.normal.data.capacity(), raster.back_facing.capacity()};
-  g_count_allocations = true;  // the counter sees a vector's allocation
-  const std::size_t probe_before = g_allocations;
-  auto probe = std::make_unique<std::vector<int>>(1000);
-  EXPECT_EQ(g_allocations - probe_before, MARKERLESS_COUNTS_ALLOCATIONS ? 2u : 0u);
-  probe.reset();
-  const std::size_t allocations_before = g_allocations;
-  RasterizeMesh(front, posed.vertices, posed.triangles, options, &raster, &scratch);
-  RasterizeMesh(side, rest.vertices, rest.triangles, options, &raster, &scratch);
-  g_count_allocations = false;
-  const std::size_t allocations = g_allocations - allocations_before;
+  {
+    // The counter sees both operator new calls (the vector and its buffer), once each.
+    const testing::AllocationCountScope probe_scope;
+    auto probe = std::make_unique<std::vector<int>>(1000);
+    EXPECT_EQ(probe_scope.count(), 2);
+  }
+  long allocations = 0;
+  {
+    const testing::AllocationCountScope scope;
+    RasterizeMesh(front, posed.vertices, posed.triangles, options, &raster, &scratch);
+    RasterizeMesh(side, rest.vertices, rest.triangles, options, &raster, &scratch);
+    allocations = scope.count();
+  }
   EXPECT_EQ(raster.depth.data.data(), data[0]);
   EXPECT_EQ(raster.triangle.data.data(), data[1]);
   EXPECT_EQ(raster.normal.data.data(), data[2]);
@@ -741,12 +724,7 @@ TEST(MeshPainter, SecondCallAtTheSameSizeAllocatesNothing) {
   EXPECT_EQ(raster.normal.data.capacity(), capacity[2]);
   EXPECT_EQ(raster.back_facing.capacity(), capacity[3]);
   EXPECT_GT(raster.CountCovered(), 1000);
-#if MARKERLESS_COUNTS_ALLOCATIONS
-  EXPECT_EQ(allocations, 0u);
-#else
-  std::printf("allocation counting is off in this build (sanitizer): %zu not checked\n",
-              allocations);
-#endif
+  EXPECT_EQ(allocations, 0);  // operator new in every build, malloc too where CountsMalloc()
 }
 
 }  // namespace

@@ -3,12 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <deque>
 #include <limits>
-#include <new>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -20,60 +18,10 @@
 #include "markerless/io/makehuman.h"
 #include "markerless/render/mesh_painter.h"
 #include "markerless/render/triangle_rasterizer.h"
+#include "markerless/util/allocation_counter.h"
 #include "markerless/util/error.h"
 #include "markerless/util/random.h"
 #include "markerless/util/testing.h"
-
-// GCC warns about free() on memory from the (replaced) operator new, which is what it is here.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-// --- Allocation counting (as body/skinning_test.cc) ------------------------------------------
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void* operator new(std::size_t size, std::align_val_t align) {
-  ++g_allocations;
-  const std::size_t alignment = static_cast<std::size_t>(align);
-  if (void* p = std::aligned_alloc(alignment, (size + alignment - 1) / alignment * alignment))
-    return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size, std::align_val_t align) { return operator new(size, align); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-
-#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__) && defined(__GLIBC__)
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* malloc(std::size_t size) {
-  ++g_allocations;
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t count, std::size_t size) {
-  ++g_allocations;
-  return __libc_calloc(count, size);
-}
-void* realloc(void* p, std::size_t size) {
-  ++g_allocations;
-  return __libc_realloc(p, size);
-}
-}
-#endif
 
 namespace markerless {
 namespace {
@@ -149,9 +97,11 @@ TEST(BitMaskTest, SetClearAndResizeKeepThePaddingZeroAndReuseCapacity) {
   EXPECT_EQ(mask.LastWordMask(), (std::uint64_t{1} << 6) - 1);
   EXPECT_EQ(BitMask(128, 1).LastWordMask(), ~std::uint64_t{0});
   mask.Set(3, 3);
-  const long before = g_allocations.load();
-  mask.Resize(60, 5);  // 5 words <= 8 held: no allocation, cleared
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  {
+    const testing::AllocationCountScope scope;
+    mask.Resize(60, 5);  // 5 words <= 8 held: no allocation, cleared
+    EXPECT_EQ(scope.count(), 0);
+  }
   EXPECT_EQ(mask.width(), 60);
   EXPECT_EQ(mask.height(), 5);
   EXPECT_EQ(mask.Count(), 0);
@@ -371,9 +321,9 @@ TEST(ContourTest, NoAllocationOnceTheOutputIsLargeEnough) {
   const BitMask mask = RandomMask(640, 480, 0.5, &random);
   BitMask contour;
   ExtractOuterContour(mask, &contour);
-  const long before = g_allocations.load();
+  const testing::AllocationCountScope scope;
   ExtractOuterContour(mask, &contour);
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(scope.count(), 0);
 }
 
 // --- The renderer against references ------------------------------------------------------
@@ -770,7 +720,7 @@ TEST(SilhouetteRendererTest, NoAllocationAfterWarmUp) {
   SilhouetteRenderer renderer(options);
   BitMask mask;
   for (int i = 0; i < 16; ++i) renderer.Render(cameras[i], meshes[i].vertices, meshes[i].triangles, &mask);
-  const long before = g_allocations.load();
+  const testing::AllocationCountScope scope;
   std::int64_t covered = 0;
   for (int round = 0; round < 3; ++round) {
     for (int i = 0; i < 16; ++i) {
@@ -778,7 +728,7 @@ TEST(SilhouetteRendererTest, NoAllocationAfterWarmUp) {
       covered += mask.Count();
     }
   }
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(scope.count(), 0);
   EXPECT_GT(covered, 0);
 }
 

@@ -6,6 +6,9 @@ markerless_add_library(util
 if(MARKERLESS_BUILD_TESTS OR MARKERLESS_BUILD_BENCHMARKS)
   add_library(markerless_testing STATIC testing.cc)
   target_link_libraries(markerless_testing PUBLIC markerless_util GTest::gtest)
+  # Replaces the global operator new/delete (and malloc where it can): link it only into the
+  # test binaries that count allocations, never into a library (allocation_counter.h).
+  markerless_add_library(allocation_counter SOURCES allocation_counter.cc)
 endif()
 
 markerless_add_test(util random_test SOURCES random_test.cc LINK markerless_util)
