@@ -675,11 +675,7 @@ void BackgroundModel::CheckFrame(int width, int height, int channels, int frame_
   }
 }
 
-ClassifyStats BackgroundModel::Classify(const RgbImage& frame, GrayImage* mask,
-                                        FloatImage* log_likelihood, int frame_index) const {
-  CheckFrame(frame.width, frame.height, 3, frame_index);
-  MARKERLESS_CHECK(frame.IsConsistent(), "background model '{}': {} holds {} values, not {}x{}x3",
-                   name_, FrameName(frame_index), frame.data.size(), frame.width, frame.height);
+float* BackgroundModel::PrepareOutputs(GrayImage* mask, FloatImage* log_likelihood) const {
   MARKERLESS_CHECK(mask != nullptr, "mask must not be null");
   if (mask->width != width_ || mask->height != height_ || !mask->IsConsistent())
     *mask = GrayImage(width_, height_);
@@ -690,6 +686,15 @@ ClassifyStats BackgroundModel::Classify(const RgbImage& frame, GrayImage* mask,
       *log_likelihood = FloatImage(width_, height_);
     log_p = log_likelihood->data.data();
   }
+  return log_p;
+}
+
+ClassifyStats BackgroundModel::Classify(const RgbImage& frame, GrayImage* mask,
+                                        FloatImage* log_likelihood, int frame_index) const {
+  CheckFrame(frame.width, frame.height, 3, frame_index);
+  MARKERLESS_CHECK(frame.IsConsistent(), "background model '{}': {} holds {} values, not {}x{}x3",
+                   name_, FrameName(frame_index), frame.data.size(), frame.width, frame.height);
+  float* log_p = PrepareOutputs(mask, log_likelihood);
   if (channels_ == 3) return ClassifyImpl<3, 3>(frame.data.data(), mask->data.data(), log_p);
   // Grayscale model, colour frame: converted to luma on load, as Learn does.
   return ClassifyImpl<1, 3>(frame.data.data(), mask->data.data(), log_p);
@@ -700,16 +705,7 @@ ClassifyStats BackgroundModel::Classify(const GrayImage& frame, GrayImage* mask,
   CheckFrame(frame.width, frame.height, 1, frame_index);
   MARKERLESS_CHECK(frame.IsConsistent(), "background model '{}': {} holds {} values, not {}x{}",
                    name_, FrameName(frame_index), frame.data.size(), frame.width, frame.height);
-  MARKERLESS_CHECK(mask != nullptr, "mask must not be null");
-  if (mask->width != width_ || mask->height != height_ || !mask->IsConsistent())
-    *mask = GrayImage(width_, height_);
-  float* log_p = nullptr;
-  if (log_likelihood != nullptr) {
-    if (log_likelihood->width != width_ || log_likelihood->height != height_ ||
-        !log_likelihood->IsConsistent())
-      *log_likelihood = FloatImage(width_, height_);
-    log_p = log_likelihood->data.data();
-  }
+  float* log_p = PrepareOutputs(mask, log_likelihood);
   return ClassifyImpl<1, 1>(frame.data.data(), mask->data.data(), log_p);
 }
 

@@ -203,6 +203,9 @@ class BackgroundModel {
   template <int D, int InC = D>
   double EstimateGainImpl(const std::uint8_t* frame) const;
   void CheckFrame(int width, int height, int channels, int frame_index) const;
+  // Sizes *mask (and *log_likelihood when given) to the model; returns the log-likelihood
+  // buffer or nullptr. Reuses buffers that already have the right size.
+  float* PrepareOutputs(GrayImage* mask, FloatImage* log_likelihood) const;
   // Tile t holds pixels [t * kTilePixels, (t + 1) * kTilePixels). fixed_: per tile, component i
   // and channel c, the planes u_q (index (i * 2d + c)) and r_q (index (i * 2d + d + c)), each
   // kTilePixels values; log_terms_: per tile and component, a_i.
