@@ -116,7 +116,7 @@ TEST(InfoCommand, SummarisesRealFiles) {
 TEST(DemoCommand, WritesAReportWithExactRoundTrips) {
   const auto dir = testing::MakeTempDir();
   const std::string out = (dir / "report").string();
-  std::vector<std::string> args = {"markerless demo", "--out", out, "--seconds", "0.5",
+  std::vector<std::string> args = {"markerless demo", "--out", out, "--seconds", "0.5", "--particles", "40", "--layers", "3",
                                    "--pictures", "2"};
   std::vector<char*> argv;
   for (std::string& arg : args) argv.push_back(arg.data());
@@ -269,7 +269,7 @@ TEST(InfoCommand, SummarisesSkeletonsWithoutATrackingLayout) {
 TEST(DemoCommand, RendersNoMorePicturesThanFrames) {
   const auto dir = testing::MakeTempDir();
   const std::string out = (dir / "report").string();
-  std::vector<std::string> args = {"markerless demo", "--out", out, "--seconds", "0.01",
+  std::vector<std::string> args = {"markerless demo", "--out", out, "--seconds", "0.01", "--particles", "20", "--layers", "2",
                                    "--pictures", "4"};
   std::vector<char*> argv;
   for (std::string& arg : args) argv.push_back(arg.data());

@@ -25,5 +25,9 @@ int RunPose(int argc, char** argv);
 int RunConvert(int argc, char** argv);
 int RunSynth(int argc, char** argv);
 int RunSegment(int argc, char** argv);
+int RunTrack(int argc, char** argv);
+int RunEval(int argc, char** argv);
+int RunOverlay(int argc, char** argv);
+int RunExperiment(int argc, char** argv);
 
 }  // namespace markerless

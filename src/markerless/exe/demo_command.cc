@@ -1,15 +1,19 @@
-// `markerless demo`: the whole current pipeline on data the project generates itself.
+// `markerless demo`: the whole pipeline on data the project generates itself.
 //
-// Today (body model stage) it builds the sample humanoid, a circular walk, the procedural and
-// cylinder bodies, writes them as files other tools open (glTF bodies, BVH and ASF/AMC motion),
-// reads them back to check the round trip, and renders posed pictures. Later stages (synthetic
-// cameras, segmentation, tracking, evaluation) extend this report.
+// It builds the sample humanoid, a circular walk, the procedural and cylinder bodies, writes them
+// as files other tools open (glTF bodies, BVH and ASF/AMC motion), reads them back to check the
+// round trip and renders posed pictures; then synthesises a 4-camera capture of the walk (the
+// procedural body as the actor), segments it with the background model, tracks it with the
+// annealed particle filter twice (the procedural skin and the cylinder baseline, both over the
+// humanoid skeleton), evaluates both against the ground truth and draws overlays. The report
+// folder gets report.md (what to look at, the figures), summary.json and everything made.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <numbers>
 
 #include "markerless/body/body_builders.h"
@@ -21,7 +25,11 @@
 #include "markerless/camera/rig.h"
 #include "markerless/camera/camera.h"
 #include "markerless/exe/commands.h"
+#include "markerless/exe/eval_command.h"
+#include "markerless/exe/overlay_command.h"
+#include "markerless/exe/segment_command.h"
 #include "markerless/exe/synth_command.h"
+#include "markerless/exe/track_command.h"
 #include "markerless/image/image_io.h"
 #include "markerless/io/body_file.h"
 #include "markerless/io/mesh_io.h"
@@ -44,7 +52,10 @@ struct DemoOptions {
   double seconds = 2.0;                              // length of the walk
   int picture_frames = 4;                            // frames rendered per body
   std::string capture_size = "320x240";              // camera images of the synthetic capture
-  std::uint64_t seed = 1;                            // seed of the synthetic capture
+  std::uint64_t seed = 1;                            // seed of the capture and the tracker
+  int particles = 200;                               // tracker N
+  int layers = 10;                                   // tracker M
+  int threads = 0;                                   // 0: all cores
 };
 
 // Copies `tile` into `sheet` with its top-left corner at (x0, y0).
@@ -68,14 +79,14 @@ int RunDemoImpl(const DemoOptions& options) {
   const fs::path& staging = output.staging();
   fs::create_directories(staging / "poses");
 
-  std::fprintf(stderr, "[1/5] skeleton and walk\n");
+  std::fprintf(stderr, "[1/9] skeleton and walk\n");
   const Skeleton skeleton = MakeSampleHumanoid();
   WalkMotionOptions walk;
   walk.duration_s = options.seconds;
   walk.path_radius_m = 1.0;
   const Motion motion = MakeWalkMotion(skeleton, walk);
 
-  std::fprintf(stderr, "[2/5] bodies\n");
+  std::fprintf(stderr, "[2/9] bodies\n");
   struct NamedBody {
     std::string name;
     BodyModel body;
@@ -87,8 +98,19 @@ int RunDemoImpl(const DemoOptions& options) {
     named.body.layout = MakeTrackingLayout(skeleton);
     SaveBody(staging / ("body_" + named.name + ".glb"), named.body);
   }
+  // The tracker's skin: the same procedural surface polygonised coarser (about 1,000 vertices
+  // instead of 11,000; the silhouette at the tracking resolution is the same to a pixel), so that
+  // each of the N M likelihood evaluations per frame renders quickly. The cylinders are tracked
+  // as they are.
+  {
+    ProceduralBodyOptions coarse;
+    coarse.voxel_size_m = 0.05;
+    BodyModel tracker_skin = MakeProceduralBody(skeleton, coarse);
+    tracker_skin.layout = MakeTrackingLayout(skeleton);
+    SaveBody(staging / "body_procedural_tracking.glb", tracker_skin);
+  }
 
-  std::fprintf(stderr, "[3/5] motion files and round trip\n");
+  std::fprintf(stderr, "[3/9] motion files and round trip\n");
   WriteMotionFiles({staging / "walk.bvh"}, skeleton, motion);
   WriteMotionFiles({staging / "walk.asf", staging / "walk.amc"}, skeleton, motion);
   const SkeletonMotion from_bvh = ReadMotionFiles({staging / "walk.bvh"});
@@ -98,7 +120,7 @@ int RunDemoImpl(const DemoOptions& options) {
   const double amc_error =
       MaxJointPositionDifference(skeleton, motion, from_amc.skeleton, from_amc.motion);
 
-  std::fprintf(stderr, "[4/5] pictures\n");
+  std::fprintf(stderr, "[4/9] pictures\n");
   const int tile_width = 320, tile_height = 400;
   // No more pictures than frames: a short walk would otherwise render (and write) one frame
   // several times.
@@ -144,13 +166,13 @@ int RunDemoImpl(const DemoOptions& options) {
   progress.Finish();
   WritePng(staging / "contact_sheet.png", sheet);
 
-  std::fprintf(stderr, "[5/5] synthetic 4-camera capture\n");
+  std::fprintf(stderr, "[5/9] synthetic 4-camera capture\n");
   // A capture with exact ground truth (docs/CAPTURE_FORMAT.md): the procedural body walking in a
   // textured room seen by a 4-camera ring, background-only frames in 3 periods, noise, shadows.
   SynthOptions synth;
   synth.seed = options.seed;
   synth.background_frames_per_period = 10;
-  synth.threads = 0;
+  synth.threads = options.threads;
   const auto [capture_width, capture_height] = ParseImageSize(options.capture_size);
   const Rig rig = MakePresetRig("ring:4", capture_width, capture_height);
   const SynthSummary capture = SynthesizeCapture(
@@ -158,12 +180,81 @@ int RunDemoImpl(const DemoOptions& options) {
       [](int done, int total) { std::fprintf(stderr, "\r  capture %d/%d images", done, total); });
   std::fprintf(stderr, "\n");
 
+  const fs::path capture_dir = staging / "capture";
+
+  std::fprintf(stderr, "[6/9] segmentation (Gaussian-mixture background model)\n");
+  SegmentCommandOptions segment;
+  segment.capture = capture_dir;
+  segment.eval = true;
+  segment.segmenter.threads = options.threads;
+  const SegmentCommandResult segmented = RunSegmentImpl(segment);
+
+  // Tracks the capture's masks with one body; eval and (for the first body) overlays.
+  struct Tracked {
+    std::string name;
+    TrackCommandResult track;
+    EvalCommandResult eval;
+  };
+  std::vector<Tracked> tracked;
+  for (std::size_t b = 0; b < bodies.size(); ++b) {
+    const std::string& name = bodies[b].name;
+    std::fprintf(stderr, "[%zu/9] tracking with the %s body (annealed particle filter)\n", 7 + b,
+                 name.c_str());
+    TrackCommandOptions track;
+    track.capture = capture_dir;
+    track.out = staging / ("track_" + name);
+    track.body = (staging / (b == 0 ? "body_procedural_tracking.glb" : "body_" + name + ".glb")).string();
+    track.masks = "capture";
+    track.init = "truth";
+    track.annealing.particles = options.particles;
+    track.annealing.layers = options.layers;
+    track.annealing.seed = options.seed;
+    track.annealing.threads = options.threads;
+    track.command_line = "markerless demo";
+    std::unique_ptr<ProgressBar> bar;
+    Tracked result{name, RunTrackImpl(track, [&](const TrackProgress& p) {
+                     if (!bar) bar = std::make_unique<ProgressBar>("track " + name, p.total);
+                     bar->Update(p.done, fmt::format("E={:.3f}", p.energy));
+                   }), {}};
+    if (bar) bar->Finish();
+    EvalCommandOptions eval;
+    eval.capture = capture_dir;
+    eval.result = track.out;
+    result.eval = RunEvalImpl(eval);
+    tracked.push_back(std::move(result));
+  }
+  std::fprintf(stderr, "[9/9] overlays\n");
+  OverlayCommandOptions overlay;
+  overlay.capture = capture_dir;
+  overlay.result = staging / ("track_" + bodies[0].name);
+  overlay.overlay.threads = options.threads;
+  const OverlayCommandResult drawn = RunOverlayImpl(overlay);
+  const fs::path sheet_path = fs::path("track_" + bodies[0].name) / "overlay" / "contact_sheet.png";
+
   nlohmann::json summary;
   summary["capture"] = {{"folder", "capture"},
                         {"cameras", capture.cameras},
                         {"frames", capture.frames},
                         {"background_frames_per_camera", capture.background_frames},
                         {"ground_truth_joints_inside_masks", capture.mask_joint_hit_rate}};
+  summary["segmentation"] = {{"precision", segmented.overall.Precision()},
+                             {"recall", segmented.overall.Recall()},
+                             {"f1", segmented.overall.F1()},
+                             {"iou", segmented.overall.Iou()}};
+  nlohmann::json tracking = nlohmann::json::array();
+  for (const Tracked& t : tracked) {
+    const EvaluationSummary& e = t.eval.evaluation.summary;
+    tracking.push_back({{"body", t.name},
+                        {"result", "track_" + t.name},
+                        {"frames", t.track.frames},
+                        {"frames_per_second", t.track.seconds > 0 ? t.track.frames / t.track.seconds : 0.0},
+                        {"mpjpe_mm", e.mpjpe_mm},
+                        {"mpjpe_root_aligned_mm", e.root_aligned_mm},
+                        {"orientation_error_deg", e.orientation_deg},
+                        {"frames_over_100mm", e.frames_over_threshold},
+                        {"lost_frames", t.track.lost_frames}});
+  }
+  summary["tracking"] = tracking;
   summary["skeleton"] = {{"joints", skeleton.NumJoints()}, {"channels", skeleton.NumChannels()}};
   summary["motion"] = {{"frames", motion.NumFrames()}, {"frame_rate_hz", 1.0 / motion.frame_time}};
   summary["pictures_per_body"] = num_pictures;
@@ -174,16 +265,53 @@ int RunDemoImpl(const DemoOptions& options) {
   WriteFileAtomically(staging / "summary.json",
                       [&](std::ostream& out) { out << summary.dump(2) << "\n"; });
 
+  // report.md: what was done, the figures, where to look.
+  std::string report = fmt::format(
+      "# Markerless demo report\n\n"
+      "A {}-frame circular walk of the sample humanoid ({} joints, {} tracking DOF), filmed by a "
+      "4-camera ring at {} (procedural room, sensor noise, gain flicker, floor shadows), segmented "
+      "by the Gaussian-mixture background model and tracked by the annealed particle filter "
+      "(N = {}, M = {}, seed {}).\n\n"
+      "## Segmentation (vs ground-truth masks)\n\nprecision {:.3f}, recall {:.3f}, F1 {:.3f}, IoU "
+      "{:.3f}\n\n"
+      "## Tracking (15 HumanEva joints vs ground truth)\n\n"
+      "| body | joint error [mm] | root-aligned [mm] | orientation [deg] | frames > 100 mm | frames/s |\n"
+      "|---|---|---|---|---|---|\n",
+      capture.frames, skeleton.NumJoints(), bodies[0].body.layout.Size(), options.capture_size,
+      options.particles, options.layers, options.seed, segmented.overall.Precision(),
+      segmented.overall.Recall(), segmented.overall.F1(), segmented.overall.Iou());
+  for (const Tracked& t : tracked) {
+    const EvaluationSummary& e = t.eval.evaluation.summary;
+    report += fmt::format("| {} | {:.1f} | {:.1f} | {:.1f} | {} / {} | {:.1f} |\n", t.name,
+                          e.mpjpe_mm, e.root_aligned_mm, e.orientation_deg,
+                          e.frames_over_threshold, e.frames,
+                          t.track.seconds > 0 ? t.track.frames / t.track.seconds : 0.0);
+  }
+  report += fmt::format(
+      "\n## Where to look\n\n"
+      "- `{}`: tracked (orange) and true (blue) silhouette outlines and skeletons, all views\n"
+      "- `track_{}/overlay/`: every overlay frame and one video per camera\n"
+      "- `track_*/eval/error_position.png`, `error_orientation.png`: error against frame\n"
+      "- `track_*/`: the tracked motion (motion.bvh, motion.asf/.amc, joints.json, state.csv, "
+      "log.csv)\n"
+      "- `capture/`: the synthetic capture with its masks and ground truth\n"
+      "- `contact_sheet.png`, `poses/`, `body_*.glb`, `walk.*`: the bodies and motion files\n",
+      sheet_path.string(), bodies[0].name);
+  WriteFileAtomically(staging / "report.md", [&](std::ostream& out) { out << report; });
+
   output.Commit();
+  const EvaluationSummary& skin = tracked[0].eval.evaluation.summary;
+  const EvaluationSummary& cylinders = tracked[1].eval.evaluation.summary;
   std::printf(
-      "demo: %d-joint humanoid, %d-frame walk, bodies: procedural %d / cylinders %d vertices, "
-      "tracking state %d DOF; BVH and ASF/AMC round trips within %.4f / %.4f mm; capture of %d "
-      "frames x %d cameras, %.1f%% of ground-truth joints inside their masks; %.1f s.\n"
-      "Look at %s/contact_sheet.png (and summary.json, poses/, body_*.glb, walk.*, capture/)\n",
-      skeleton.NumJoints(), motion.NumFrames(), bodies[0].body.skin.NumVertices(),
-      bodies[1].body.skin.NumVertices(), bodies[0].body.layout.Size(), bvh_error * 1e3,
-      amc_error * 1e3, capture.frames, capture.cameras, 100.0 * capture.mask_joint_hit_rate,
-      timer.ElapsedSeconds(), options.output.string().c_str());
+      "demo: %d-frame walk x %d cameras; segmentation F1 %.3f; tracked %d frames: joint error "
+      "%.1f mm (procedural skin) vs %.1f mm (cylinders), orientation %.1f vs %.1f deg; BVH and "
+      "ASF/AMC round trips within %.4f / %.4f mm; %.1f s.\n"
+      "Look at %s/report.md and %s/%s\n",
+      capture.frames, capture.cameras, segmented.overall.F1(), tracked[0].track.frames,
+      skin.mpjpe_mm, cylinders.mpjpe_mm, skin.orientation_deg, cylinders.orientation_deg,
+      bvh_error * 1e3, amc_error * 1e3, timer.ElapsedSeconds(), options.output.string().c_str(),
+      options.output.string().c_str(), sheet_path.string().c_str());
+  (void)drawn;
   return 0;
 }
 
@@ -193,7 +321,8 @@ int RunDemo(int argc, char** argv) {
   CLI::App app(
       "Run the built-in demo: no external files needed. Builds a humanoid, a walk, the procedural "
       "and cylinder bodies, writes them as glTF/BVH/ASF+AMC, checks the round trip, renders "
-      "pictures and synthesises a 4-camera capture with ground truth into a report folder.",
+      "pictures, synthesises a 4-camera capture with ground truth, segments it, tracks it with "
+      "both bodies, evaluates and draws overlays into a report folder (see its report.md).",
       "markerless demo");
   DemoOptions options;
   app.add_option("--out,-o", options.output, "Report folder")->capture_default_str();
@@ -204,7 +333,12 @@ int RunDemo(int argc, char** argv) {
   app.add_option("--capture-size", options.capture_size,
                  "Image size WIDTHxHEIGHT of the synthetic capture's cameras")
       ->capture_default_str();
-  app.add_option("--seed", options.seed, "Seed of the synthetic capture")->capture_default_str();
+  app.add_option("--seed", options.seed, "Seed of the synthetic capture and the tracker")
+      ->capture_default_str();
+  app.add_option("--particles", options.particles, "Tracker particles N")->capture_default_str();
+  app.add_option("--layers", options.layers, "Tracker annealing layers M")->capture_default_str();
+  app.add_option("--threads", options.threads, "Worker threads (0: all cores)")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   return RunDemoImpl(options);
 }

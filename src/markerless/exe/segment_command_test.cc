@@ -2,19 +2,14 @@
 
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
 #include <filesystem>
 #include <string>
 #include <vector>
 
-#include "markerless/body/body_builders.h"
-#include "markerless/body/builtin_motion.h"
-#include "markerless/body/humanoid.h"
 #include "markerless/exe/commands.h"  // RunSegment
 #include "markerless/image/image_io.h"
 #include "markerless/io/capture.h"
-#include "markerless/synth/capture_synthesizer.h"
+#include "markerless/synth/synth_testing.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
 #include "markerless/util/testing.h"
@@ -24,37 +19,24 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The humanoid walk through 2 cameras at 160x120: 8 frames, 3 x 5 background frames.
-fs::path MakeCapture(const fs::path& out, int per_period = 5) {
-  const Skeleton skeleton = MakeSampleHumanoid();
-  const Motion motion = MakeWalkMotion(
-      skeleton, {.duration_s = 0.2, .frame_rate_hz = 120.0, .path_radius_m = 1.0});
-  SynthOptions options;
+// The test capture (synth/synth_testing.h: 2 cameras at 160x120, 8 frames, 3 x `per_period`
+// background frames), seed 5; SharedCapture() is synthesised once per process and only read.
+testing::TestCaptureOptions CaptureOptions(int per_period = 5) {
+  testing::TestCaptureOptions options;
   options.seed = 5;
-  options.last_frame = 14;
-  options.background_frames_per_period = per_period;
-  SynthesizeCapture(skeleton, motion, MakeProceduralBody(skeleton), MakePresetRig("ring:2", 160, 120),
-                    options, out);
-  return out;
+  options.background_per_period = per_period;
+  return options;
 }
 
-// Synthesised once per process, outside the per-test temp folders (MakeTempDir empties the
-// running test's folder on every call).
-const fs::path& SharedCapture() {
-  static const fs::path dir = [] {
-    const fs::path base = fs::temp_directory_path() /
-                          ("markerless_segment_command_test_" + std::to_string(::getpid()));
-    fs::remove_all(base);
-    return MakeCapture(base / "capture");
-  }();
-  return dir;
+fs::path MakeCapture(const fs::path& out, int per_period = 5) {
+  return testing::MakeTestCapture(out, CaptureOptions(per_period));
 }
+
+const fs::path& SharedCapture() { return testing::SharedTestCapture(CaptureOptions()); }
 
 // A copy in `dir` (a test's MakeTempDir()).
 fs::path CopyOfCapture(const fs::path& dir, const std::string& name) {
-  const fs::path copy = dir / name;
-  fs::copy(SharedCapture(), copy, fs::copy_options::recursive);
-  return copy;
+  return testing::CopyTestCapture(SharedCapture(), dir, name);
 }
 
 int RunCommand(std::vector<std::string> args) {

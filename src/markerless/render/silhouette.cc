@@ -14,6 +14,14 @@
 #else
 #define MARKERLESS_SILHOUETTE_SSE2 0
 #endif
+// An AVX2 triangle selection, picked at run time (the build targets baseline x86-64).
+#if MARKERLESS_SILHOUETTE_SSE2 && defined(__x86_64__) && defined(__GNUC__) && \
+    !defined(MARKERLESS_SILHOUETTE_NO_AVX2)
+#include <immintrin.h>
+#define MARKERLESS_SILHOUETTE_AVX2 1
+#else
+#define MARKERLESS_SILHOUETTE_AVX2 0
+#endif
 
 #include "markerless/util/error.h"
 
@@ -392,9 +400,176 @@ ProjectionResult ProjectSse2(const ProjectionParameters& p, const float* in, std
 }
 #endif
 
+#if MARKERLESS_SILHOUETTE_AVX2
+#define MARKERLESS_AVX2_INLINE inline __attribute__((target("avx2,popcnt"), always_inline))
+bool HasAvx2() {
+  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("popcnt");
+  return has;
+}
+
+// The packed boxes (PackBox) of four vertices from their fixed-point x and y: ProjectSse2's code.
+MARKERLESS_AVX2_INLINE void StoreBoxes4(__m128i iu, __m128i iv, __m128i ceil_high,
+                                        __m128i floor_high, std::uint64_t* boxes) {
+  const __m128i zero = _mm_setzero_si128(), minus_one = _mm_set1_epi16(-1),
+                round = _mm_set1_epi32((1 << kSubpixelBits) - 1);
+  const __m128i ceils = _mm_packs_epi32(_mm_srai_epi32(_mm_add_epi32(iu, round), kSubpixelBits),
+                                        _mm_srai_epi32(_mm_add_epi32(iv, round), kSubpixelBits));
+  const __m128i floors = _mm_packs_epi32(_mm_srai_epi32(iu, kSubpixelBits),
+                                         _mm_srai_epi32(iv, kSubpixelBits));
+  const __m128i ceil_clamped = _mm_min_epi16(_mm_max_epi16(ceils, zero), ceil_high);
+  const __m128i floor_negated =
+      _mm_sub_epi16(zero, _mm_min_epi16(_mm_max_epi16(floors, minus_one), floor_high));
+  const __m128i ceil_xy = _mm_unpacklo_epi16(ceil_clamped, _mm_unpackhi_epi64(ceil_clamped, ceil_clamped));
+  const __m128i floor_xy = _mm_unpacklo_epi16(floor_negated, _mm_unpackhi_epi64(floor_negated, floor_negated));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(boxes), _mm_unpacklo_epi32(ceil_xy, floor_xy));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(boxes + 2), _mm_unpackhi_epi32(ceil_xy, floor_xy));
+}
+
+// SnapToFixedFloat, eight lanes.
+MARKERLESS_AVX2_INLINE __m256i SnapAvx2(__m256 w, __m256 scale, __m256 sign_bit, __m256 half,
+                                        __m256 exact) {
+  const __m256 f = _mm256_mul_ps(w, scale);
+  const __m256 rounded = _mm256_add_ps(f, _mm256_or_ps(_mm256_and_ps(f, sign_bit), half));
+  const __m256 small = _mm256_cmp_ps(_mm256_andnot_ps(sign_bit, f), exact, _CMP_LT_OS);
+  return _mm256_cvttps_epi32(_mm256_or_ps(_mm256_and_ps(small, rounded), _mm256_andnot_ps(small, f)));
+}
+
+// ProjectSse2 eight vertices at a time with AVX2 (run-time dispatch): the same single-precision
+// operations in the same order (no FMA), so the results are bit-identical.
+template <bool kDistorted>
+__attribute__((target("avx2,popcnt"))) ProjectionResult ProjectAvx2(
+    const ProjectionParameters& p, const float* in, std::size_t n, const ProjectionOutput& out) {
+  const std::size_t n8 = n & ~std::size_t{7};
+#define splat _mm256_set1_ps
+  const __m256 r0 = splat(p.r[0]), r1 = splat(p.r[1]), r2 = splat(p.r[2]), r3 = splat(p.r[3]),
+               r4 = splat(p.r[4]), r5 = splat(p.r[5]), r6 = splat(p.r[6]), r7 = splat(p.r[7]),
+               r8 = splat(p.r[8]), t0 = splat(p.t[0]), t1 = splat(p.t[1]), t2 = splat(p.t[2]);
+  const __m256 near = splat(p.near), x_min = splat(p.x_min), x_max = splat(p.x_max),
+               y_min = splat(p.y_min), y_max = splat(p.y_max);
+  const __m256 fx = splat(p.fx), fy = splat(p.fy), cx = splat(p.cx), cy = splat(p.cy),
+               limit = splat(p.limit);
+  const __m256 k1 = splat(p.distortion[0]), k2 = splat(p.distortion[1]),
+               k3 = splat(p.distortion[4]), p1 = splat(p.distortion[2]),
+               two_p1 = splat(2.0f * p.distortion[2]), two_p2 = splat(2.0f * p.distortion[3]),
+               p2 = splat(p.distortion[3]), disc2 = splat(p.disc2);
+  const __m256 one = splat(1.0f), two = splat(2.0f), half = splat(0.5f),
+               scale = splat(static_cast<float>(kOne)), exact = splat(8388608.0f),
+               max_float = splat(std::numeric_limits<float>::max());
+  const __m256 sign_bit = _mm256_castsi256_ps(_mm256_set1_epi32(static_cast<int>(0x80000000u)));
+  const __m256i bit1 = _mm256_set1_epi32(1 << 1), bit2 = _mm256_set1_epi32(1 << 2),
+                bit3 = _mm256_set1_epi32(1 << 3), bit4 = _mm256_set1_epi32(1 << 4),
+                near_bit = _mm256_set1_epi32(static_cast<int>(kClipNear)),
+                disc_bit = _mm256_set1_epi32(static_cast<int>(kClipDisc)),
+                far_bit = _mm256_set1_epi32(static_cast<int>(kClipFar)),
+                outside = _mm256_set1_epi32(kOutside), zero = _mm256_setzero_si256();
+  const __m256i perm_a = _mm256_setr_epi32(0, 3, 6, 1, 4, 7, 2, 5);
+  const __m256i perm_b = _mm256_setr_epi32(1, 4, 7, 2, 5, 0, 3, 6);
+  const __m256i perm_c = _mm256_setr_epi32(2, 5, 0, 3, 6, 1, 4, 7);
+  const __m128i ceil_high = _mm_setr_epi16(
+      static_cast<short>(p.width), static_cast<short>(p.width), static_cast<short>(p.width),
+      static_cast<short>(p.width), static_cast<short>(p.height), static_cast<short>(p.height),
+      static_cast<short>(p.height), static_cast<short>(p.height));
+  const __m128i floor_high = _mm_sub_epi16(ceil_high, _mm_set1_epi16(1));
+  __m256 bad = _mm256_setzero_ps();
+  __m256i any = _mm256_setzero_si256();
+  for (std::size_t i = 0; i < n8; i += 8) {
+    // 8 vertices x y z interleaved -> X, Y, Z (as the triangle indices in SelectTrianglesAvx2).
+    const __m256 a = _mm256_loadu_ps(in + 3 * i), b = _mm256_loadu_ps(in + 3 * i + 8),
+                 c = _mm256_loadu_ps(in + 3 * i + 16);
+    bad = _mm256_or_ps(bad, _mm256_cmp_ps(_mm256_andnot_ps(sign_bit, a), max_float, _CMP_NLE_UQ));
+    bad = _mm256_or_ps(bad, _mm256_cmp_ps(_mm256_andnot_ps(sign_bit, b), max_float, _CMP_NLE_UQ));
+    bad = _mm256_or_ps(bad, _mm256_cmp_ps(_mm256_andnot_ps(sign_bit, c), max_float, _CMP_NLE_UQ));
+    const __m256 wx = _mm256_permutevar8x32_ps(
+        _mm256_blend_ps(_mm256_blend_ps(a, b, 0x92), c, 0x24), perm_a);
+    const __m256 wy = _mm256_permutevar8x32_ps(
+        _mm256_blend_ps(_mm256_blend_ps(a, b, 0x24), c, 0x49), perm_b);
+    const __m256 wz = _mm256_permutevar8x32_ps(
+        _mm256_blend_ps(_mm256_blend_ps(a, b, 0x49), c, 0x92), perm_c);
+    const __m256 x = _mm256_add_ps(
+        _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(r0, wx), _mm256_mul_ps(r1, wy)),
+                      _mm256_mul_ps(r2, wz)),
+        t0);
+    const __m256 y = _mm256_add_ps(
+        _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(r3, wx), _mm256_mul_ps(r4, wy)),
+                      _mm256_mul_ps(r5, wz)),
+        t1);
+    const __m256 z = _mm256_add_ps(
+        _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(r6, wx), _mm256_mul_ps(r7, wy)),
+                      _mm256_mul_ps(r8, wz)),
+        t2);
+    const __m256i behind = _mm256_castps_si256(_mm256_cmp_ps(z, near, _CMP_NGE_UQ));
+#define test(m, bit) _mm256_and_si256(_mm256_castps_si256(m), bit)
+    __m256i code = _mm256_or_si256(
+        _mm256_or_si256(_mm256_and_si256(behind, near_bit),
+                        test(_mm256_cmp_ps(x, _mm256_mul_ps(x_min, z), _CMP_LT_OS), bit1)),
+        _mm256_or_si256(
+            _mm256_or_si256(test(_mm256_cmp_ps(x, _mm256_mul_ps(x_max, z), _CMP_GT_OS), bit2),
+                            test(_mm256_cmp_ps(y, _mm256_mul_ps(y_min, z), _CMP_LT_OS), bit3)),
+            test(_mm256_cmp_ps(y, _mm256_mul_ps(y_max, z), _CMP_GT_OS), bit4)));
+    const __m256 iz = _mm256_div_ps(one, _mm256_max_ps(near, z));
+    __m256 xd = _mm256_mul_ps(x, iz), yd = _mm256_mul_ps(y, iz);
+    if constexpr (kDistorted) {
+      const __m256 xn = xd, yn = yd;
+      const __m256 rr = _mm256_add_ps(_mm256_mul_ps(xn, xn), _mm256_mul_ps(yn, yn));
+      const __m256 radial = _mm256_add_ps(
+          one, _mm256_mul_ps(
+                   rr, _mm256_add_ps(k1, _mm256_mul_ps(rr, _mm256_add_ps(k2, _mm256_mul_ps(rr, k3))))));
+      xd = _mm256_add_ps(
+          _mm256_add_ps(_mm256_mul_ps(xn, radial), _mm256_mul_ps(_mm256_mul_ps(two_p1, xn), yn)),
+          _mm256_mul_ps(p2, _mm256_add_ps(rr, _mm256_mul_ps(_mm256_mul_ps(two, xn), xn))));
+      yd = _mm256_add_ps(
+          _mm256_add_ps(_mm256_mul_ps(yn, radial),
+                        _mm256_mul_ps(p1, _mm256_add_ps(rr, _mm256_mul_ps(_mm256_mul_ps(two, yn), yn)))),
+          _mm256_mul_ps(_mm256_mul_ps(two_p2, xn), yn));
+      const __m256i outside_disc = _mm256_castps_si256(_mm256_cmp_ps(rr, disc2, _CMP_NLE_UQ));
+      code = _mm256_or_si256(code, _mm256_and_si256(_mm256_or_si256(outside_disc, behind), disc_bit));
+    }
+    const __m256 u = _mm256_add_ps(_mm256_mul_ps(fx, xd), cx),
+                 v = _mm256_add_ps(_mm256_mul_ps(fy, yd), cy);
+    const __m256 far =
+        _mm256_or_ps(_mm256_cmp_ps(_mm256_andnot_ps(sign_bit, u), limit, _CMP_NLE_UQ),
+                     _mm256_cmp_ps(_mm256_andnot_ps(sign_bit, v), limit, _CMP_NLE_UQ));
+    code = _mm256_or_si256(code, _mm256_and_si256(_mm256_castps_si256(far), far_bit));
+    any = _mm256_or_si256(any, code);
+    // Interleave per 128-bit lane, then reorder the halves: (u0 v0 .. u3 v3), (u4 v4 .. u7 v7).
+    const __m256 uv_lo = _mm256_unpacklo_ps(u, v), uv_hi = _mm256_unpackhi_ps(u, v);
+    _mm256_storeu_ps(out.pixels + 2 * i, _mm256_permute2f128_ps(uv_lo, uv_hi, 0x20));
+    _mm256_storeu_ps(out.pixels + 2 * i + 8, _mm256_permute2f128_ps(uv_lo, uv_hi, 0x31));
+    const __m256 clear = _mm256_castsi256_ps(_mm256_cmpeq_epi32(code, zero));
+    const __m256i iu = SnapAvx2(_mm256_and_ps(clear, u), scale, sign_bit, half, exact),
+                  iv = SnapAvx2(_mm256_and_ps(clear, v), scale, sign_bit, half, exact);
+    const __m256i fixed_x = _mm256_or_si256(_mm256_and_si256(_mm256_castps_si256(clear), iu),
+                                            _mm256_andnot_si256(_mm256_castps_si256(clear), outside));
+    const __m256i xy_lo = _mm256_unpacklo_epi32(fixed_x, iv), xy_hi = _mm256_unpackhi_epi32(fixed_x, iv);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out.fixed + 2 * i),
+                        _mm256_permute2x128_si256(xy_lo, xy_hi, 0x20));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out.fixed + 2 * i + 8),
+                        _mm256_permute2x128_si256(xy_lo, xy_hi, 0x31));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out.codes + i), code);
+    StoreBoxes4(_mm256_castsi256_si128(iu), _mm256_castsi256_si128(iv), ceil_high, floor_high,
+                out.boxes + i);
+    StoreBoxes4(_mm256_extracti128_si256(iu, 1), _mm256_extracti128_si256(iv, 1), ceil_high,
+                floor_high, out.boxes + i + 4);
+  }
+  ProjectionResult rest = ProjectSse2<kDistorted>(p, in + 3 * n8, n - n8,
+                                                  {out.fixed + 2 * n8, out.codes + n8,
+                                                   out.pixels + 2 * n8, out.boxes + n8});
+  alignas(32) std::uint32_t lanes[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), any);
+  for (std::uint32_t lane : lanes) rest.any_code |= lane;
+  rest.finite = rest.finite && _mm256_movemask_ps(bad) == 0;
+  return rest;
+#undef splat
+#undef test
+}
+#endif
+
 template <bool kDistorted>
 ProjectionResult ProjectKernel(const ProjectionParameters& p, const float* in, std::size_t n,
                                const ProjectionOutput& out) {
+#if MARKERLESS_SILHOUETTE_AVX2
+  if (HasAvx2()) return ProjectAvx2<kDistorted>(p, in, n, out);
+#endif
 #if MARKERLESS_SILHOUETTE_SSE2
   return ProjectSse2<kDistorted>(p, in, n, out);
 #else
@@ -674,35 +849,6 @@ inline void RasterizeFixed(I64 x0, I64 y0, I64 x1, I64 y1, I64 x2, I64 y2, bool 
   RasterizeInBox(x0, y0, x1, y1, x2, y2, box, cull, mask);
 }
 
-// The pixel-centre box of a triangle from its vertices' packed boxes (PackBox); false when it
-// holds no pixel centre.
-inline bool TriangleBox(const std::uint64_t* boxes, std::uint32_t a, std::uint32_t b,
-                        std::uint32_t c, PixelBox* box) {
-#if MARKERLESS_SILHOUETTE_SSE2
-  const __m128i m = _mm_min_epi16(
-      _mm_min_epi16(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(boxes + a)),
-                    _mm_loadl_epi64(reinterpret_cast<const __m128i*>(boxes + b))),
-      _mm_loadl_epi64(reinterpret_cast<const __m128i*>(boxes + c)));
-  // Lanes 0, 1: x_begin - x_end, y_begin - y_end; empty when either is > 0.
-  const __m128i differences = _mm_add_epi16(m, _mm_shufflelo_epi16(m, _MM_SHUFFLE(1, 0, 3, 2)));
-  if (_mm_movemask_epi8(_mm_cmpgt_epi16(differences, _mm_setzero_si128())) & 0xF) return false;
-  // x_begin, y_begin and the spans are >= 0 now: zero-extending extracts.
-  const __m128i spans = _mm_sub_epi16(_mm_setzero_si128(), differences);
-  box->x_begin = _mm_extract_epi16(m, 0);
-  box->y_begin = _mm_extract_epi16(m, 1);
-  box->x_end = box->x_begin + _mm_extract_epi16(spans, 0);
-  box->y_end = box->y_begin + _mm_extract_epi16(spans, 1);
-  return true;
-#else
-  const PixelBox pa = UnpackBox(boxes[a]), pb = UnpackBox(boxes[b]), pc = UnpackBox(boxes[c]);
-  box->x_begin = Min3(pa.x_begin, pb.x_begin, pc.x_begin);
-  box->x_end = Max3(pa.x_end, pb.x_end, pc.x_end);
-  box->y_begin = Min3(pa.y_begin, pb.y_begin, pc.y_begin);
-  box->y_end = Max3(pa.y_end, pb.y_end, pc.y_end);
-  return box->x_begin <= box->x_end && box->y_begin <= box->y_end;
-#endif
-}
-
 [[noreturn]] __attribute__((noinline, cold)) void ThrowBadTriangle(std::size_t t,
                                                                    const Eigen::Vector3i& tri,
                                                                    std::size_t num_vertices) {
@@ -711,59 +857,290 @@ inline bool TriangleBox(const std::uint64_t* boxes, std::uint32_t a, std::uint32
                    tri[0], tri[1], tri[2], num_vertices);
 }
 
-// Rasterises the triangles whose vertices have no clip code; with kMayClip, appends the others'
-// indices to clip_list (returns how many). Throws for a bad vertex index (before drawing).
-template <bool kMayClip>
-std::size_t RasterizeTriangles(std::span<const Eigen::Vector3i> triangles,
-                               std::uint32_t num_vertices, const std::int32_t* fixed,
-                               const std::uint64_t* boxes, const std::uint32_t* codes, bool cull,
-                               std::int32_t* clip_list, BitMask* mask) {
-  U64* const words = mask->Row(0);
-  const std::size_t words_per_row = static_cast<std::size_t>(mask->words_per_row());
-  std::size_t num_clip = 0;
-  const std::size_t num_triangles = triangles.size();
-  const Eigen::Vector3i* tris = triangles.data();
-  {
-    // Indices first, in one pass that vectorises (as unsigned, a negative one is too large).
-    const int* indices = tris == nullptr ? nullptr : tris->data();
-    // 0 <= i < n iff neither i nor n - 1 - i has its sign bit set (n < 2^31; a larger n only
-    // takes the exact loop below).
-    std::uint32_t bits = 0;
-    const std::uint32_t last = num_vertices - 1;
-    for (std::size_t i = 0; i < 3 * num_triangles; ++i) {
-      const std::uint32_t index = static_cast<std::uint32_t>(indices[i]);
-      bits |= index | (last - index);
-    }
-    if (bits >> 31) {
-      for (std::size_t t = 0; t < num_triangles; ++t) {
-        if (static_cast<std::uint32_t>(tris[t].maxCoeff()) >= num_vertices ||
-            static_cast<std::uint32_t>(tris[t].minCoeff()) >= num_vertices)
-          ThrowBadTriangle(t, tris[t], num_vertices);
-      }
-    }
+// The lane-wise minimum of three vertices' packed boxes (PackBox): the triangle's pixel-centre
+// box, and whether it holds a pixel centre, without branches.
+MARKERLESS_ALWAYS_INLINE std::uint64_t MinBox(const std::uint64_t* boxes, std::uint32_t a,
+                                              std::uint32_t b, std::uint32_t c, bool* non_empty) {
+#if MARKERLESS_SILHOUETTE_SSE2
+  const __m128i m = _mm_min_epi16(
+      _mm_min_epi16(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(boxes + a)),
+                    _mm_loadl_epi64(reinterpret_cast<const __m128i*>(boxes + b))),
+      _mm_loadl_epi64(reinterpret_cast<const __m128i*>(boxes + c)));
+  const __m128i differences = _mm_add_epi16(m, _mm_shufflelo_epi16(m, _MM_SHUFFLE(1, 0, 3, 2)));
+  *non_empty = (_mm_movemask_epi8(_mm_cmpgt_epi16(differences, _mm_setzero_si128())) & 0xF) == 0;
+  return static_cast<std::uint64_t>(_mm_cvtsi128_si64(m));
+#else
+  std::uint64_t m = 0;
+  for (int k = 0; k < 4; ++k) {
+    auto lane = [k](std::uint64_t box) { return static_cast<std::int16_t>(box >> (16 * k)); };
+    m |= static_cast<std::uint64_t>(static_cast<std::uint16_t>(
+             Min3(lane(boxes[a]), lane(boxes[b]), lane(boxes[c]))))
+         << (16 * k);
   }
-  for (std::size_t t = 0; t < num_triangles; ++t) {
+  const PixelBox box = UnpackBox(m);
+  *non_empty = (box.x_begin <= box.x_end) & (box.y_begin <= box.y_end);
+  return m;
+#endif
+}
+
+// Pass 1 over triangles [begin, end), without data-dependent branches (the tracker renders a
+// different pose every call, so per-triangle branches would be unpredictable): a triangle whose
+// vertices have no clip code is kept (its index appended to kept[]) iff its pixel-centre box is
+// not empty and its exact fixed-point area is non-zero and, with cull, negative (the triangles
+// that SetUpEdges would not reject); with kMayClip, a triangle with a clip code is appended to
+// clip_list. Both lists are written one entry past their counts (*num_kept, *num_clip).
+template <bool kMayClip>
+void SelectTriangles(const Eigen::Vector3i* tris, std::size_t begin, std::size_t end,
+                     const std::int32_t* fixed, const std::uint64_t* boxes,
+                     const std::uint32_t* codes, bool cull, std::int32_t* kept,
+                     std::size_t* num_kept, std::int32_t* clip_list, std::size_t* num_clip) {
+  std::size_t kept_count = *num_kept, clip_count = *num_clip;
+  // cull: keep area < 0 only; else area != 0 (area < 0 or -area < 0).
+  const I64 cull_mask = cull ? 0 : -1;
+  for (std::size_t t = begin; t < end; ++t) {
     const std::uint32_t a = static_cast<std::uint32_t>(tris[t][0]),
                         b = static_cast<std::uint32_t>(tris[t][1]),
                         c = static_cast<std::uint32_t>(tris[t][2]);
+    bool non_empty;
+    MinBox(boxes, a, b, c, &non_empty);
+    const I64 ax = fixed[2 * a], ay = fixed[2 * a + 1], bx = fixed[2 * b], by = fixed[2 * b + 1],
+              cx = fixed[2 * c], cy = fixed[2 * c + 1];
+    // Twice the signed area, exact (|coordinates| < 2^30), = SetUpEdges' sum of the crosses
+    // (wrapping unsigned arithmetic: a clipped vertex's kOutside may overflow; not kept then).
+    const I64 area = static_cast<I64>(static_cast<U64>(bx - ax) * static_cast<U64>(cy - ay) -
+                                      static_cast<U64>(by - ay) * static_cast<U64>(cx - ax));
+    const bool facing = (area | (-area & cull_mask)) < 0;
+    bool keep = non_empty & facing;
     if constexpr (kMayClip) {
-      if (codes[a] | codes[b] | codes[c]) {
-        clip_list[num_clip++] = static_cast<std::int32_t>(t);
-        continue;
-      }
+      const bool clip = (codes[a] | codes[b] | codes[c]) != 0;
+      clip_list[clip_count] = static_cast<std::int32_t>(t);
+      clip_count += clip;
+      keep &= !clip;
     }
-    PixelBox box;
-    if (!TriangleBox(boxes, a, b, c, &box)) continue;
+    kept[kept_count] = static_cast<std::int32_t>(t);
+    kept_count += keep;
+  }
+  *num_kept = kept_count;
+  *num_clip = clip_count;
+}
+
+#if MARKERLESS_SILHOUETTE_AVX2
+// For a byte mask m: byte j = the index of the j-th set bit of m (list compaction).
+constexpr std::array<std::uint64_t, 256> MakeCompactTable() {
+  std::array<std::uint64_t, 256> table{};
+  for (int m = 0; m < 256; ++m) {
+    int n = 0;
+    for (int bit = 0; bit < 8; ++bit)
+      if ((m >> bit) & 1) table[m] |= static_cast<std::uint64_t>(bit) << (8 * n++);
+  }
+  return table;
+}
+constexpr std::array<std::uint64_t, 256> kCompactTable = MakeCompactTable();
+// Bit i of a 4-bit value to bit 2i.
+constexpr std::uint8_t kSpread4[16] = {0x00, 0x01, 0x04, 0x05, 0x10, 0x11, 0x14, 0x15,
+                                       0x40, 0x41, 0x44, 0x45, 0x50, 0x51, 0x54, 0x55};
+
+// (x, y) of the vertices with indices v (8 lanes) as 8 x and 8 y.
+MARKERLESS_AVX2_INLINE void GatherFixedAvx2(const long long* pairs, __m256i v, __m256i split,
+                                            __m256i* x, __m256i* y) {
+  const __m256i lo = _mm256_permutevar8x32_epi32(
+      _mm256_i32gather_epi64(pairs, _mm256_castsi256_si128(v), 8), split);
+  const __m256i hi = _mm256_permutevar8x32_epi32(
+      _mm256_i32gather_epi64(pairs, _mm256_extracti128_si256(v, 1), 8), split);
+  *x = _mm256_permute2x128_si256(lo, hi, 0x20);
+  *y = _mm256_permute2x128_si256(lo, hi, 0x31);
+}
+// Appends first + j for the set bits j of `bits` to list[*count...] (writes 8 entries).
+MARKERLESS_AVX2_INLINE void AppendAvx2(std::int32_t* list, std::size_t* count, unsigned bits,
+                                       __m256i first) {
+  const __m256i offsets =
+      _mm256_cvtepu8_epi32(_mm_cvtsi64_si128(static_cast<long long>(kCompactTable[bits])));
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(list + *count), _mm256_add_epi32(first, offsets));
+  *count += static_cast<std::size_t>(__builtin_popcount(bits));
+}
+
+// SelectTriangles for triangles [0, 8 * (n / 8)), eight at a time with AVX2 (the same decisions:
+// the box from the vertices' fixed-point coordinates, which gives PackBox's emptiness; the area
+// in exact 64-bit products; a clipped vertex recognised by fixed x == kOutside). Returns the
+// number of triangles handled.
+template <bool kMayClip>
+__attribute__((target("avx2,popcnt"))) std::size_t SelectTrianglesAvx2(
+    const Eigen::Vector3i* tris, std::size_t n, const std::int32_t* fixed, int width, int height,
+    bool cull, std::int32_t* kept, std::size_t* num_kept, std::int32_t* clip_list,
+    std::size_t* num_clip) {
+  const std::size_t n8 = n & ~std::size_t{7};
+  std::size_t kept_count = *num_kept, clip_count = *num_clip;
+  const int* indices = n8 ? tris->data() : nullptr;
+  const long long* pairs = reinterpret_cast<const long long*>(fixed);  // (x, y) per vertex
+  const __m256i perm_a = _mm256_setr_epi32(0, 3, 6, 1, 4, 7, 2, 5);
+  const __m256i perm_b = _mm256_setr_epi32(1, 4, 7, 2, 5, 0, 3, 6);
+  const __m256i perm_c = _mm256_setr_epi32(2, 5, 0, 3, 6, 1, 4, 7);
+  const __m256i split = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
+  const __m256i round = _mm256_set1_epi32((1 << kSubpixelBits) - 1);
+  const __m256i zero = _mm256_setzero_si256();
+  const __m256i x_last = _mm256_set1_epi32(width - 1), y_last = _mm256_set1_epi32(height - 1);
+  const __m256i outside = _mm256_set1_epi32(kOutside);
+  for (std::size_t t = 0; t < n8; t += 8) {
+    // 8 triangles' indices (a b c interleaved) -> vectors of a, b, c.
+    const __m256i v0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(indices + 3 * t));
+    const __m256i v1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(indices + 3 * t + 8));
+    const __m256i v2 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(indices + 3 * t + 16));
+    const __m256i ia = _mm256_permutevar8x32_epi32(
+        _mm256_blend_epi32(_mm256_blend_epi32(v0, v1, 0x92), v2, 0x24), perm_a);
+    const __m256i ib = _mm256_permutevar8x32_epi32(
+        _mm256_blend_epi32(_mm256_blend_epi32(v0, v1, 0x24), v2, 0x49), perm_b);
+    const __m256i ic = _mm256_permutevar8x32_epi32(
+        _mm256_blend_epi32(_mm256_blend_epi32(v0, v1, 0x49), v2, 0x92), perm_c);
+    __m256i ax, ay, bx, by, cx, cy;
+    GatherFixedAvx2(pairs, ia, split, &ax, &ay);
+    GatherFixedAvx2(pairs, ib, split, &bx, &by);
+    GatherFixedAvx2(pairs, ic, split, &cx, &cy);
+    // Pixel-centre box: [max(0, ceil min x), min(W - 1, floor max x)] (and y); empty iff
+    // begin > end in x or y.
+    const __m256i x_begin = _mm256_max_epi32(
+        _mm256_srai_epi32(_mm256_add_epi32(_mm256_min_epi32(_mm256_min_epi32(ax, bx), cx), round),
+                          kSubpixelBits),
+        zero);
+    const __m256i x_end = _mm256_min_epi32(
+        _mm256_srai_epi32(_mm256_max_epi32(_mm256_max_epi32(ax, bx), cx), kSubpixelBits), x_last);
+    const __m256i y_begin = _mm256_max_epi32(
+        _mm256_srai_epi32(_mm256_add_epi32(_mm256_min_epi32(_mm256_min_epi32(ay, by), cy), round),
+                          kSubpixelBits),
+        zero);
+    const __m256i y_end = _mm256_min_epi32(
+        _mm256_srai_epi32(_mm256_max_epi32(_mm256_max_epi32(ay, by), cy), kSubpixelBits), y_last);
+    const unsigned empty = static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(
+        _mm256_or_si256(_mm256_cmpgt_epi32(x_begin, x_end), _mm256_cmpgt_epi32(y_begin, y_end)))));
+    // Twice the area = (bx - ax)(cy - ay) - (by - ay)(cx - ax) = p - q, 64-bit products of the
+    // 32-bit differences (exact for unclipped vertices), even and odd lanes apart.
+    const __m256i dbx = _mm256_sub_epi32(bx, ax), dby = _mm256_sub_epi32(by, ay),
+                  dcx = _mm256_sub_epi32(cx, ax), dcy = _mm256_sub_epi32(cy, ay);
+    const __m256i p_even = _mm256_mul_epi32(dbx, dcy), q_even = _mm256_mul_epi32(dby, dcx);
+    const __m256i p_odd = _mm256_mul_epi32(_mm256_srli_epi64(dbx, 32), _mm256_srli_epi64(dcy, 32));
+    const __m256i q_odd = _mm256_mul_epi32(_mm256_srli_epi64(dby, 32), _mm256_srli_epi64(dcx, 32));
+    // cull: keep p < q (area < 0); else keep p != q.
+    __m256i keep_even, keep_odd;
+    if (cull) {
+      keep_even = _mm256_cmpgt_epi64(q_even, p_even);
+      keep_odd = _mm256_cmpgt_epi64(q_odd, p_odd);
+    } else {
+      const __m256i ones = _mm256_set1_epi32(-1);
+      keep_even = _mm256_xor_si256(_mm256_cmpeq_epi64(q_even, p_even), ones);
+      keep_odd = _mm256_xor_si256(_mm256_cmpeq_epi64(q_odd, p_odd), ones);
+    }
+    const unsigned facing =
+        kSpread4[_mm256_movemask_pd(_mm256_castsi256_pd(keep_even))] |
+        (kSpread4[_mm256_movemask_pd(_mm256_castsi256_pd(keep_odd))] << 1);
+    unsigned keep = facing & ~empty & 0xFFu;
+    const __m256i first = _mm256_set1_epi32(static_cast<int>(t));
+    if constexpr (kMayClip) {
+      const unsigned clip = static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(
+          _mm256_or_si256(_mm256_or_si256(_mm256_cmpeq_epi32(ax, outside),
+                                          _mm256_cmpeq_epi32(bx, outside)),
+                          _mm256_cmpeq_epi32(cx, outside)))));
+      keep &= ~clip;
+      AppendAvx2(clip_list, &clip_count, clip, first);
+    }
+    AppendAvx2(kept, &kept_count, keep, first);
+  }
+  *num_kept = kept_count;
+  *num_clip = clip_count;
+  return n8;
+}
+
+// Pass 2 (RasterizeKept) with AVX2: a box at most 4 pixels wide within one mask word and at most
+// 4 rows high (nearly all kept triangles at tracking resolutions) is filled without branches on
+// its size: the three edge values at 4 x 4 pixel centres (4 columns per 64-bit lane vector, row
+// by row), the pixels outside the box masked off, the rows below it written as 0 into its last
+// row. Other boxes take RasterizeInBox.
+__attribute__((target("avx2,popcnt"))) void RasterizeKeptAvx2(
+    const Eigen::Vector3i* tris, const std::int32_t* kept, std::size_t num_kept,
+    const std::int32_t* fixed, const std::uint64_t* boxes, bool cull, BitMask* mask) {
+  U64* const words = mask->Row(0);
+  const std::size_t words_per_row = static_cast<std::size_t>(mask->words_per_row());
+  const __m256i odd = _mm256_setr_epi64x(0, -1, 0, -1), high = _mm256_setr_epi64x(0, 0, -1, -1);
+  for (std::size_t i = 0; i < num_kept; ++i) {
+    const Eigen::Vector3i& tri = tris[kept[i]];
+    const std::uint32_t a = static_cast<std::uint32_t>(tri[0]),
+                        b = static_cast<std::uint32_t>(tri[1]),
+                        c = static_cast<std::uint32_t>(tri[2]);
+    bool non_empty;
+    const PixelBox box = UnpackBox(MinBox(boxes, a, b, c, &non_empty));
+    const int span_max = box.x_end - box.x_begin, shift = box.x_begin & 63;
+    const int row_max = box.y_end - box.y_begin;
+    if ((span_max > 3) | (shift + span_max >= 64) | (row_max > 3)) {
+      RasterizeInBox(fixed[2 * a], fixed[2 * a + 1], fixed[2 * b], fixed[2 * b + 1], fixed[2 * c],
+                     fixed[2 * c + 1], box, cull, mask);
+      continue;
+    }
+    // Skip a box whose pixels are all set already (overlapping faces; without culling, most
+    // back faces). Rows below the box repeat its last row.
+    const U64 column_mask = (U64{2} << span_max) - 1;
+    U64* const row = words + static_cast<std::size_t>(box.y_begin) * words_per_row + (box.x_begin >> 6);
+    const U64 need = column_mask << shift;
+    U64 covered = ~U64{0};
+    for (int y = 0; y < 4; ++y) {
+      const int beyond = row_max - y;
+      covered &= row[static_cast<std::size_t>(y + (beyond & (beyond >> 31))) * words_per_row];
+    }
+    if ((covered & need) == need) continue;
+    Edges e;
+    if (!SetUpEdges(fixed[2 * a], fixed[2 * a + 1], fixed[2 * b], fixed[2 * b + 1], fixed[2 * c],
+                    fixed[2 * c + 1], static_cast<I64>(box.x_begin) << kSubpixelBits,
+                    static_cast<I64>(box.y_begin) << kSubpixelBits, cull, &e)) {
+      continue;
+    }
+    // Values at the 4 pixel centres of row 0: value + {0, 1, 2, 3} step_x.
+    __m256i r[3], step_y[3];
+    for (int k = 0; k < 3; ++k) {
+      const __m256i sx = _mm256_set1_epi64x(e.step_x[k]);
+      const __m256i columns = _mm256_add_epi64(_mm256_and_si256(sx, odd),
+                                               _mm256_and_si256(_mm256_add_epi64(sx, sx), high));
+      r[k] = _mm256_add_epi64(_mm256_set1_epi64x(e.value[k]), columns);
+      step_y[k] = _mm256_set1_epi64x(e.step_y[k]);
+    }
+    // Inside iff the three values' OR has a clear sign bit.
+    unsigned bits[4];
+    for (int y = 0; y < 4; ++y) {
+      bits[y] = static_cast<unsigned>(_mm256_movemask_pd(
+          _mm256_castsi256_pd(_mm256_or_si256(_mm256_or_si256(r[0], r[1]), r[2]))));
+      for (int k = 0; k < 3; ++k) r[k] = _mm256_add_epi64(r[k], step_y[k]);
+    }
+    for (int y = 0; y < 4; ++y) {
+      // Arithmetic, not branches: below = all ones iff y > row_max; then row min(y, row_max).
+      const int beyond = row_max - y;
+      const U64 below = static_cast<U64>(static_cast<I64>(beyond >> 31));
+      const std::size_t offset = static_cast<std::size_t>(y + (beyond & (beyond >> 31)));
+      row[offset * words_per_row] |= (~static_cast<U64>(bits[y]) & column_mask & ~below) << shift;
+    }
+  }
+}
+
+#endif
+
+// Pass 2: rasterises the kept triangles (SelectTriangles).
+void RasterizeKept(const Eigen::Vector3i* tris, const std::int32_t* kept, std::size_t num_kept,
+                   const std::int32_t* fixed, const std::uint64_t* boxes, bool cull,
+                   BitMask* mask) {
+  U64* const words = mask->Row(0);
+  const std::size_t words_per_row = static_cast<std::size_t>(mask->words_per_row());
+  for (std::size_t i = 0; i < num_kept; ++i) {
+    const Eigen::Vector3i& tri = tris[kept[i]];
+    const std::uint32_t a = static_cast<std::uint32_t>(tri[0]),
+                        b = static_cast<std::uint32_t>(tri[1]),
+                        c = static_cast<std::uint32_t>(tri[2]);
+    bool non_empty;
+    const PixelBox box = UnpackBox(MinBox(boxes, a, b, c, &non_empty));
     const int span_max = box.x_end - box.x_begin, shift = box.x_begin & 63;
     if (span_max > 3 || shift + span_max >= 64) {
       RasterizeInBox(fixed[2 * a], fixed[2 * a + 1], fixed[2 * b], fixed[2 * b + 1], fixed[2 * c],
                      fixed[2 * c + 1], box, cull, mask);
       continue;
     }
-    // Small box within one word: skip it when all its pixels are already set (most triangles
-    // of the far side of a body, and of a finely tessellated one).
     U64* const row = words + static_cast<std::size_t>(box.y_begin) * words_per_row + (box.x_begin >> 6);
     const int rows = box.y_end - box.y_begin + 1;
+    // Skip a box whose pixels are all set already (overlapping faces; without culling, most
+    // back faces).
     const U64 need = ((U64{2} << span_max) - 1) << shift;
     const U64* r = row;
     int covered_rows = 0;
@@ -777,7 +1154,29 @@ std::size_t RasterizeTriangles(std::span<const Eigen::Vector3i> triangles,
     }
     FillSmallBox(edges, span_max, rows, shift, row, words_per_row);
   }
-  return num_clip;
+}
+
+// Checks the triangles' vertex indices (throws for a bad one, before drawing).
+void CheckIndices(std::span<const Eigen::Vector3i> triangles, std::uint32_t num_vertices) {
+  const std::size_t num_triangles = triangles.size();
+  const Eigen::Vector3i* tris = triangles.data();
+  // Indices in one pass that vectorises (as unsigned, a negative one is too large).
+  const int* indices = tris == nullptr ? nullptr : tris->data();
+  // 0 <= i < n iff neither i nor n - 1 - i has its sign bit set (n < 2^31; a larger n only
+  // takes the exact loop below).
+  std::uint32_t bits = 0;
+  const std::uint32_t last = num_vertices - 1;
+  for (std::size_t i = 0; i < 3 * num_triangles; ++i) {
+    const std::uint32_t index = static_cast<std::uint32_t>(indices[i]);
+    bits |= index | (last - index);
+  }
+  if (bits >> 31) {
+    for (std::size_t t = 0; t < num_triangles; ++t) {
+      if (static_cast<std::uint32_t>(tris[t].maxCoeff()) >= num_vertices ||
+          static_cast<std::uint32_t>(tris[t].minCoeff()) >= num_vertices)
+        ThrowBadTriangle(t, tris[t], num_vertices);
+    }
+  }
 }
 
 }  // namespace
@@ -1246,18 +1645,43 @@ void SilhouetteRenderer::Render(const Camera& camera,
   // Culling is exact for a closed mesh only when nothing is clipped (SilhouetteRenderOptions).
   const bool cull = options_.closed_mesh && any_code == 0;
   const std::uint32_t num_vertices = static_cast<std::uint32_t>(world_vertices.size());
-  // Triangles wholly inside the clip volume are rasterised from the per-vertex projection, in
-  // one pass; most at tracking resolutions hold no pixel centre and end at the box test. When
-  // some vertex has a clip code, the triangles with one are clipped afterwards.
+  // Triangles wholly inside the clip volume are rasterised from the per-vertex projection in two
+  // passes: a branch-free selection (most triangles at tracking resolutions hold no pixel centre
+  // or face away), then the kept ones. When some vertex has a clip code, the triangles with one
+  // are clipped afterwards.
+  CheckIndices(triangles, num_vertices);
+  const std::size_t num_triangles = triangles.size();
+  kept_.resize(num_triangles + 8);  // the selection writes up to 8 entries past the count
+  if (any_code != 0) clip_triangles_.resize(num_triangles + 8);
+  std::size_t num_kept = 0, num_clip = 0, done = 0;
+  auto select = [&]<bool kMayClip>() {
+#if MARKERLESS_SILHOUETTE_AVX2
+    if (HasAvx2()) {
+      done = SelectTrianglesAvx2<kMayClip>(triangles.data(), num_triangles, fixed_.data(), width,
+                                           height, cull, kept_.data(), &num_kept,
+                                           clip_triangles_.data(), &num_clip);
+    }
+#endif
+    SelectTriangles<kMayClip>(triangles.data(), done, num_triangles, fixed_.data(), box_.data(),
+                              clip_code_.data(), cull, kept_.data(), &num_kept,
+                              clip_triangles_.data(), &num_clip);
+  };
   if (any_code == 0) {
-    RasterizeTriangles<false>(triangles, num_vertices, fixed_.data(), box_.data(),
-                              clip_code_.data(), cull, nullptr, mask);
-    return;
+    select.template operator()<false>();
+  } else {
+    select.template operator()<true>();
   }
-  clip_triangles_.resize(triangles.size());
-  const std::size_t num_clip =
-      RasterizeTriangles<true>(triangles, num_vertices, fixed_.data(), box_.data(),
-                               clip_code_.data(), cull, clip_triangles_.data(), mask);
+#if MARKERLESS_SILHOUETTE_AVX2
+  if (HasAvx2()) {
+    RasterizeKeptAvx2(triangles.data(), kept_.data(), num_kept, fixed_.data(), box_.data(), cull,
+                      mask);
+  } else {
+    RasterizeKept(triangles.data(), kept_.data(), num_kept, fixed_.data(), box_.data(), cull,
+                  mask);
+  }
+#else
+  RasterizeKept(triangles.data(), kept_.data(), num_kept, fixed_.data(), box_.data(), cull, mask);
+#endif
   for (std::size_t i = 0; i < num_clip; ++i) {
     const int n = ClipTriangle(camera, world_vertices, triangles[clip_triangles_[i]]);
     const I64* p = polygon_fixed_.data();

@@ -123,8 +123,11 @@ struct SilhouetteRenderOptions {
 
 // Renders the union of the triangles through the camera into a bit mask (see the file comment
 // for the coverage rule). Vertices are projected once per call into scratch buffers; triangles
-// wholly inside the clip volume are rasterised from them as scanline spans of 64-bit words,
-// the others are clipped first. Holds scratch buffers: no allocation after warm-up (the first
+// wholly inside the clip volume are rasterised from them in two passes (a branch-free selection
+// of the triangles with a pixel centre in their box and, when culling, facing the camera; then
+// those, as 4 x 4 pixel blocks or scanline spans of 64-bit words), the others are clipped first.
+// On x86-64 the projection and both passes use AVX2 when the CPU has it (picked at run time,
+// bit-identical to the SSE2 baseline; -DMARKERLESS_SILHOUETTE_NO_AVX2 disables it). Holds scratch buffers: no allocation after warm-up (the first
 // call at the largest mesh and image size). Not thread-safe; one per thread.
 // Cameras are limited to 16384 x 16384 pixels (fixed-point range).
 class SilhouetteRenderer {
@@ -178,6 +181,7 @@ class SilhouetteRenderer {
   std::vector<float> pixel_;               // 2 per vertex: projected (u, v) [px] (float)
   std::vector<std::uint64_t> box_;         // per vertex: pixel-centre box, 4 x int16 (see .cc)
   std::vector<std::int32_t> clip_triangles_;  // triangles with a vertex outside the clip volume
+  std::vector<std::int32_t> kept_;            // triangles to rasterise from the projection
   // Per-triangle clipping scratch.
   std::vector<ClipVertex> polygon_, clipped_;
   std::vector<Eigen::Vector2d> polygon_pixels_;

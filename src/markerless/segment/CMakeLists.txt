@@ -18,4 +18,4 @@ markerless_add_benchmark(segment segment_quality_bench SOURCES segment_quality_b
 
 # Capture-level tests synthesise their inputs (synth comes after segment: test-only link).
 markerless_add_test(segment capture_segmenter_test SOURCES capture_segmenter_test.cc
-  LINK markerless_segment markerless_synth markerless_body)
+  LINK markerless_segment markerless_synth_testing)

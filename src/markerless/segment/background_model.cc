@@ -54,6 +54,12 @@ bool GainCompensationOptions::Check(std::string* why) const {
     return fail(fmt::format("gain min_level {} must be in [0, 255)", min_level));
   if (!(min_sample_fraction >= 0 && min_sample_fraction <= 1))
     return fail(fmt::format("gain min_sample_fraction {} must be in [0, 1]", min_sample_fraction));
+  if (level_bins < 1 || level_bins > BackgroundModel::kMaxLevelBins)
+    return fail(fmt::format("gain level_bins {} must be in [1, {}]", level_bins,
+                            BackgroundModel::kMaxLevelBins));
+  if (!(tone_significance >= 0) || !std::isfinite(tone_significance))
+    return fail(fmt::format("gain tone_significance {} must be finite and >= 0", tone_significance));
+  if (min_bin_samples < 1) return fail(fmt::format("gain min_bin_samples {} must be >= 1", min_bin_samples));
   return true;
 }
 
@@ -467,17 +473,29 @@ struct TileView {
   float half_k2;               // K = 1/2 (128 * 65535 sigma_ref)^-2
 };
 
-// Lanes [0, n) of a tile: x (channel planes, scaled by scale = 128 / g, g the frame's gain; luma when InC = 3 and D = 1) and
-// m = max_i t_i, t_i = a_i - K sum_c ((128 x_c - u_q) r_q)^2. Loops written for auto-vectorisation.
+// Lanes [0, n) of a tile: x (channel planes: 128 times the gain-compensated value, x_c =
+// lut[c * 256 + v] for frame value v when lut is not null, else scale * v with scale = 128 / g;
+// luma when InC = 3 and D = 1) and m = max_i t_i, t_i = a_i - K sum_c ((x_c - u_q) r_q)^2.
+// Loops written for auto-vectorisation.
 template <int D, int InC>
 MARKERLESS_VECTOR_CLONES void TileMaxTerm(const std::uint8_t* __restrict in, int n, TileView tile,
-                                          float scale, float* __restrict x, float* __restrict m) {
+                                          const float* __restrict lut, float scale,
+                                          float* __restrict x, float* __restrict m) {
   if constexpr (InC == D) {
-    for (int j = 0; j < n; ++j)
-      for (int c = 0; c < D; ++c) x[c * kB + j] = scale * static_cast<float>(in[j * D + c]);
+    if (lut != nullptr) {
+      for (int j = 0; j < n; ++j)
+        for (int c = 0; c < D; ++c) x[c * kB + j] = lut[c * 256 + in[j * D + c]];
+    } else {
+      for (int j = 0; j < n; ++j)
+        for (int c = 0; c < D; ++c) x[c * kB + j] = scale * static_cast<float>(in[j * D + c]);
+    }
   } else {
     static_assert(InC == 3 && D == 1);
-    for (int j = 0; j < n; ++j) x[j] = scale * static_cast<float>(Luminance(in + 3 * j));
+    if (lut != nullptr) {
+      for (int j = 0; j < n; ++j) x[j] = lut[Luminance(in + 3 * j)];
+    } else {
+      for (int j = 0; j < n; ++j) x[j] = scale * static_cast<float>(Luminance(in + 3 * j));
+    }
   }
   for (int j = 0; j < n; ++j) m[j] = -std::numeric_limits<float>::infinity();
   for (int i = 0; i < tile.k; ++i) {
@@ -518,79 +536,201 @@ float ExactLogP(const TileView& tile, int j, const float* x) {
   return m + std::log(sum);
 }
 
-// Horprasert shadow test of lane j against every component (see the header); in units where
-// x and u are scaled by 128 and 1 / sigma by 128 * 65535 sigma_ref (alpha and CD are invariant).
+// Horprasert shadow test (see the header) of lanes [0, n) against every component, in units
+// where x and u are scaled by 128 and 1 / sigma by 128 * 65535 sigma_ref (alpha and CD are
+// invariant): per component, with s_c = r_q,c,
+//   alpha = sum_c x_c u_c s_c^2 / sum_c u_c^2 s_c^2,   CD^2 = sum_c ((x_c - alpha u_c) s_c)^2 / (2 K),
+// and shadow[j] = 1 when some component has alpha in [min, max] and CD^2 <= max_cd^2. Branch-free
+// float lanes (vectorised like TileMaxTerm; BackgroundModel::IsShadowPixel is the double reference).
 template <int D>
-bool IsShadow(const TileView& tile, int j, const float* x, const ShadowSuppressionOptions& shadow) {
-  const double max_cd2 = shadow.max_chroma_distortion * shadow.max_chroma_distortion / (2.0 * tile.half_k2);
+MARKERLESS_VECTOR_CLONES void TileShadow(const TileView tile, int n, const float* __restrict x,
+                                         float min_brightness, float max_brightness,
+                                         float max_cd2_scaled, std::int32_t* __restrict shadow) {
+  for (int j = 0; j < n; ++j) shadow[j] = 0;
   for (int i = 0; i < tile.k; ++i) {
-    const std::uint16_t* q = tile.fixed + i * 2 * D * kB;
-    double num = 0, den = 0;
-    for (int c = 0; c < D; ++c) {
-      const double u = q[c * kB + j], s = q[(D + c) * kB + j];
-      num += x[c * kB + j] * u * s * s;
-      den += u * u * s * s;
+    const std::uint16_t* __restrict q = tile.fixed + i * 2 * D * kB;
+    for (int j = 0; j < n; ++j) {
+      float num = 0, den = 0;
+      for (int c = 0; c < D; ++c) {
+        const float u = static_cast<float>(q[c * kB + j]), r = static_cast<float>(q[(D + c) * kB + j]);
+        const float ur2 = u * r * r;
+        num += x[c * kB + j] * ur2;
+        den += u * ur2;
+      }
+      // den = 0 only for a black mean (u = 0), where num = 0 too: alpha = 0 < min_brightness.
+      const float alpha = num / (den + 1e-30f);
+      float cd2 = 0;
+      for (int c = 0; c < D; ++c) {
+        const float z = (x[c * kB + j] - alpha * static_cast<float>(q[c * kB + j])) *
+                        static_cast<float>(q[(D + c) * kB + j]);
+        cd2 += z * z;
+      }
+      shadow[j] |= static_cast<std::int32_t>(alpha >= min_brightness) &
+                   static_cast<std::int32_t>(alpha <= max_brightness) &
+                   static_cast<std::int32_t>(cd2 <= max_cd2_scaled);
     }
-    if (!(den > 0)) continue;
-    const double alpha = num / den;
-    if (alpha < shadow.min_brightness || alpha > shadow.max_brightness) continue;
-    double cd2 = 0;
-    for (int c = 0; c < D; ++c) {
-      const double z = (x[c * kB + j] - alpha * q[c * kB + j]) * q[(D + c) * kB + j];
-      cd2 += z * z;
-    }
-    if (cd2 <= max_cd2) return true;
   }
-  return false;
+}
+
+}  // namespace
+
+namespace {
+
+// The q quantile of a histogram of `used` samples over [lo, hi] (bins_per_unit bins per unit),
+// linearly interpolated inside its bin.
+double HistogramQuantile(const std::int32_t* histogram, std::int64_t used, double q, double lo,
+                         double bins_per_unit) {
+  const double target = q * static_cast<double>(used);
+  double below = 0;
+  int bin = 0;
+  while (bin < BackgroundModel::kGainBins - 1 && below + histogram[bin] < target) below += histogram[bin++];
+  const double fraction = histogram[bin] > 0 ? (target - below) / histogram[bin] : 0.5;
+  return lo + (bin + fraction) / bins_per_unit;
+}
+
+double HistogramMedian(const std::int32_t* histogram, std::int64_t used, double lo, double bins_per_unit) {
+  return HistogramQuantile(histogram, used, 0.5, lo, bins_per_unit);
 }
 
 }  // namespace
 
 template <int D, int InC>
-double BackgroundModel::EstimateGainImpl(const std::uint8_t* frame) const {
+double BackgroundModel::EstimateGainImpl(const std::uint8_t* frame, float* lut, bool* tone_used) const {
+  *tone_used = false;
   if (!gain_.enabled) return 1.0;
-  // Histogram of r = sum_c x_c / sum_c u_ic over [lo, hi] (GainCompensationOptions).
+  // Histograms of r = sum_c x_c / sum_c u_ic (all samples) and, for the tone curve, of
+  // x_c / u_ic per channel and level bin of u_ic, over [lo, hi] (GainCompensationOptions).
   const double lo = 1.0 / (1.0 + gain_.max_gain_change), hi = 1.0 + gain_.max_gain_change;
   const double bins_per_unit = kGainBins / (hi - lo);
   const double min_sum_u = 128.0 * D * gain_.min_level;  // in u_q units
+  const double min_u = 128.0 * gain_.min_level;
+  const bool tone = gain_.tone_curve;
+  const int levels = gain_.level_bins;
   std::array<std::int32_t, kGainBins> histogram{};
+  std::array<std::int32_t, kGainBins * kMaxLevelBins * 3> level_histogram;  // [c][level][bin]
+  std::array<std::int32_t, kMaxLevelBins * 3> level_used{};
+  if (tone) std::fill_n(level_histogram.begin(), kGainBins * levels * D, 0);
+  auto bin_of = [&](double r) { return std::min(kGainBins - 1, static_cast<int>((r - lo) * bins_per_unit)); };
   std::int64_t samples = 0, used = 0;
   const int step = gain_.grid_step;
-  for (int y = step / 2; y < height_; y += step) {
-    for (int x = step / 2; x < width_; x += step) {
-      const int p = y * width_ + x;
-      double sum_x = 0;
-      if constexpr (InC == D) {
-        for (int c = 0; c < D; ++c) sum_x += frame[static_cast<std::size_t>(p) * D + c];
-      } else {
-        sum_x = Luminance(frame + static_cast<std::size_t>(p) * 3);
-      }
-      sum_x *= 128.0;
-      ++samples;
-      double best = -1, best_distance = std::numeric_limits<double>::infinity();
-      for (int i = 0; i < components_; ++i) {
-        double sum_u = 0;
-        for (int c = 0; c < D; ++c) sum_u += fixed_[FixedIndex(p, i, c)];
-        if (sum_u < min_sum_u) continue;
-        const double r = sum_x / sum_u;
-        if (std::abs(r - 1.0) < best_distance) {
-          best_distance = std::abs(r - 1.0);
-          best = r;
+  // Pass 0: r against the mean of the component means gives g0. Pass 1: r against the component
+  // whose ratio is nearest g0 (the period that matches the frame best; nearest 1 instead would
+  // bias g towards 1 by up to the spread between periods) gives g and the tone histograms.
+  double g0 = 1.0;
+  for (int pass = 0; pass < 2; ++pass) {
+    histogram.fill(0);
+    samples = used = 0;
+    for (int y = step / 2; y < height_; y += step) {
+      for (int x = step / 2; x < width_; x += step) {
+        const int p = y * width_ + x;
+        double value[D];
+        double sum_x = 0;
+        if constexpr (InC == D) {
+          for (int c = 0; c < D; ++c) value[c] = frame[static_cast<std::size_t>(p) * D + c];
+        } else {
+          value[0] = Luminance(frame + static_cast<std::size_t>(p) * 3);
+        }
+        for (int c = 0; c < D; ++c) sum_x += 128.0 * value[c];
+        ++samples;
+        double best = -1;
+        int best_i = -1;
+        if (pass == 0) {
+          double sum_u = 0;
+          for (int i = 0; i < components_; ++i)
+            for (int c = 0; c < D; ++c) sum_u += fixed_[FixedIndex(p, i, c)];
+          sum_u /= components_;
+          if (sum_u >= min_sum_u) best = sum_x / sum_u;
+        } else {
+          double best_distance = std::numeric_limits<double>::infinity();
+          for (int i = 0; i < components_; ++i) {
+            double sum_u = 0;
+            for (int c = 0; c < D; ++c) sum_u += fixed_[FixedIndex(p, i, c)];
+            if (sum_u < min_sum_u) continue;
+            const double r = sum_x / sum_u;
+            if (std::abs(r - g0) < best_distance) {
+              best_distance = std::abs(r - g0);
+              best = r;
+              best_i = i;
+            }
+          }
+        }
+        if (best < lo || best > hi) continue;
+        ++histogram[bin_of(best)];
+        ++used;
+        if (pass == 0 || !tone) continue;
+        for (int c = 0; c < D; ++c) {
+          const double u = fixed_[FixedIndex(p, best_i, c)];
+          if (u < min_u) continue;
+          const double r = 128.0 * value[c] / u;
+          if (r < lo || r > hi) continue;
+          const int level = std::min(levels - 1, static_cast<int>(u * levels / (128.0 * 256)));
+          ++level_histogram[(c * levels + level) * kGainBins + bin_of(r)];
+          ++level_used[c * levels + level];
         }
       }
-      if (best < lo || best > hi) continue;
-      ++histogram[std::min(kGainBins - 1, static_cast<int>((best - lo) * bins_per_unit))];
-      ++used;
+    }
+    if (used == 0 || used < gain_.min_sample_fraction * static_cast<double>(samples)) return 1.0;
+    g0 = HistogramMedian(histogram.data(), used, lo, bins_per_unit);
+  }
+  const double gain = g0;
+  if (!tone) return gain;
+  // g_c,l per channel and level bin; missing bins take the nearest estimated bin (or g).
+  double g_all[3][kMaxLevelBins];
+  bool significant = false;
+  for (int c = 0; c < D; ++c) {
+    double* g = g_all[c];
+    bool have[kMaxLevelBins];
+    bool any = false;
+    for (int l = 0; l < levels; ++l) {
+      const std::int64_t n = level_used[c * levels + l];
+      have[l] = n >= gain_.min_bin_samples;
+      any = any || have[l];
+      if (!have[l]) continue;
+      const std::int32_t* h = &level_histogram[(c * levels + l) * kGainBins];
+      g[l] = HistogramMedian(h, n, lo, bins_per_unit);
+      // Standard error of the median: 1.2533 s / sqrt(n), s = IQR / 1.349 (robust sigma), at
+      // least a histogram bin.
+      const double iqr = HistogramQuantile(h, n, 0.75, lo, bins_per_unit) - HistogramQuantile(h, n, 0.25, lo, bins_per_unit);
+      const double standard_error = std::max(1.2533 * iqr / 1.349 / std::sqrt(double(n)), 1.0 / bins_per_unit);
+      significant = significant || std::abs(g[l] - gain) > gain_.tone_significance * standard_error;
+    }
+    for (int l = 0; l < levels; ++l) {
+      if (have[l]) continue;
+      g[l] = gain;
+      for (int d = 1; any && d < levels; ++d) {
+        if (l - d >= 0 && have[l - d]) { g[l] = g[l - d]; break; }
+        if (l + d < levels && have[l + d]) { g[l] = g[l + d]; break; }
+      }
     }
   }
-  if (used == 0 || used < gain_.min_sample_fraction * static_cast<double>(samples)) return 1.0;
-  // Median, linearly interpolated inside its bin.
-  const double half = 0.5 * static_cast<double>(used);
-  double below = 0;
-  int bin = 0;
-  while (bin < kGainBins - 1 && below + histogram[bin] < half) below += histogram[bin++];
-  const double fraction = histogram[bin] > 0 ? (half - below) / histogram[bin] : 0.5;
-  return lo + (bin + fraction) / bins_per_unit;
+  if (!significant) return gain;  // a pure gain: x / g
+  *tone_used = true;
+  for (int c = 0; c < D; ++c) {
+    const double* g = g_all[c];
+    // T(u) = u g(u) at u = 0..256, g piecewise linear between the bin centres (l + 1/2) 256 / L,
+    // then non-decreasing; the table inverts it by linear interpolation.
+    const double width = 256.0 / levels;
+    double t[257];
+    for (int u = 0; u <= 256; ++u) {
+      const double s = std::clamp(u / width - 0.5, 0.0, levels - 1.0);
+      const int l0 = std::min(static_cast<int>(s), levels - 1), l1 = std::min(l0 + 1, levels - 1);
+      const double gu = g[l0] + (s - l0) * (g[l1] - g[l0]);
+      t[u] = u * gu;
+      if (u > 0) t[u] = std::max(t[u], t[u - 1] + 1e-6);
+    }
+    int u = 0;
+    for (int v = 0; v < 256; ++v) {
+      while (u < 256 && t[u + 1] < v) ++u;
+      double inverse;
+      if (u == 256 || t[u + 1] < v) {
+        inverse = 256.0 + (v - t[256]) / g[levels - 1];  // beyond T(256): the last ratio
+      } else {
+        inverse = u + (v - t[u]) / (t[u + 1] - t[u]);
+      }
+      lut[c * 256 + v] = static_cast<float>(128.0 * inverse);
+    }
+  }
+  return gain;
 }
 
 template <int D, int InC>
@@ -609,11 +749,20 @@ ClassifyStats BackgroundModel::ClassifyImpl(const std::uint8_t* frame, std::uint
   const std::size_t tiles = (pixels + kB - 1) / kB;
   ClassifyStats stats;
   stats.pixels = static_cast<std::int64_t>(pixels);
-  stats.gain = EstimateGainImpl<D, InC>(frame);
+  alignas(64) float lut[D * 256];
+  bool tone = false;
+  stats.gain = EstimateGainImpl<D, InC>(frame, lut, &tone);
+  stats.tone_curve = tone;
   const float scale = static_cast<float>(128.0 / stats.gain);
+  const float* input_table = tone ? lut : nullptr;
 
   alignas(64) float x[D * kB];
   alignas(64) float m[kB];
+  alignas(64) std::int32_t shadow_flags[kB];
+  const float shadow_min = static_cast<float>(shadow_.min_brightness);
+  const float shadow_max = static_cast<float>(shadow_.max_brightness);
+  const float shadow_max_cd2 = static_cast<float>(
+      shadow_.max_chroma_distortion * shadow_.max_chroma_distortion / (2.0 * half_k2));
   for (std::size_t t = 0; t < tiles; ++t) {
     const std::size_t p0 = t * kB;
     const int n = static_cast<int>(std::min<std::size_t>(kB, pixels - p0));
@@ -624,7 +773,7 @@ ClassifyStats BackgroundModel::ClassifyImpl(const std::uint8_t* frame, std::uint
       next = reinterpret_cast<const char*>(tile.log_terms + terms_per_tile);
       for (std::size_t b = 0; b < terms_per_tile * sizeof(float); b += 64) __builtin_prefetch(next + b);
     }
-    TileMaxTerm<D, InC>(frame + p0 * InC, n, tile, scale, x, m);
+    TileMaxTerm<D, InC>(frame + p0 * InC, n, tile, input_table, scale, x, m);
     std::uint8_t* __restrict out = mask + p0;
     int ambiguous = 0;
     for (int j = 0; j < n; ++j) {
@@ -647,13 +796,15 @@ ClassifyStats BackgroundModel::ClassifyImpl(const std::uint8_t* frame, std::uint
     int foreground = 0;
     for (int j = 0; j < n; ++j) foreground += out[j] == 255;
     if (shadows && foreground > 0) {
+      TileShadow<D>(tile, n, x, shadow_min, shadow_max, shadow_max_cd2, shadow_flags);
+      int found = 0;
       for (int j = 0; j < n; ++j) {
-        if (out[j] == 255 && IsShadow<D>(tile, j, x, shadow_)) {
-          out[j] = shadow_value;
-          ++stats.shadow_pixels;
-          --foreground;
-        }
+        const bool is_shadow = (out[j] == 255) & (shadow_flags[j] != 0);
+        out[j] = is_shadow ? shadow_value : out[j];
+        found += is_shadow;
       }
+      stats.shadow_pixels += found;
+      foreground -= found;
     }
     stats.foreground_pixels += foreground;
   }
@@ -712,14 +863,18 @@ ClassifyStats BackgroundModel::Classify(const GrayImage& frame, GrayImage* mask,
 double BackgroundModel::EstimateGain(const RgbImage& frame) const {
   CheckFrame(frame.width, frame.height, 3, -1);
   MARKERLESS_CHECK(frame.IsConsistent(), "background model '{}': frame is inconsistent", name_);
-  return channels_ == 3 ? EstimateGainImpl<3, 3>(frame.data.data())
-                        : EstimateGainImpl<1, 3>(frame.data.data());
+  float lut[3 * 256];
+  bool tone = false;
+  return channels_ == 3 ? EstimateGainImpl<3, 3>(frame.data.data(), lut, &tone)
+                        : EstimateGainImpl<1, 3>(frame.data.data(), lut, &tone);
 }
 
 double BackgroundModel::EstimateGain(const GrayImage& frame) const {
   CheckFrame(frame.width, frame.height, 1, -1);
   MARKERLESS_CHECK(frame.IsConsistent(), "background model '{}': frame is inconsistent", name_);
-  return EstimateGainImpl<1, 1>(frame.data.data());
+  float lut[256];
+  bool tone = false;
+  return EstimateGainImpl<1, 1>(frame.data.data(), lut, &tone);
 }
 
 void BackgroundModel::set_gain_options(const GainCompensationOptions& gain) {
@@ -754,6 +909,30 @@ double BackgroundModel::Weight(int pixel, int component) const {
   double log_sigma = 0;
   for (int c = 0; c < channels_; ++c) log_sigma += std::log(Sigma(pixel, component, c));
   return std::exp(LogTerm(pixel, component) + log_sigma + 0.5 * channels_ * kLog2Pi);
+}
+
+bool BackgroundModel::IsShadowPixel(int pixel, std::span<const double> value) const {
+  MARKERLESS_CHECK(static_cast<int>(value.size()) == channels_, "IsShadowPixel: {} values for {} channels",
+                   value.size(), channels_);
+  const double max_cd2 = shadow_.max_chroma_distortion * shadow_.max_chroma_distortion;
+  for (int i = 0; i < components_; ++i) {
+    double num = 0, den = 0;
+    for (int c = 0; c < channels_; ++c) {
+      const double u = Mean(pixel, i, c), inv_var = 1.0 / (Sigma(pixel, i, c) * Sigma(pixel, i, c));
+      num += value[c] * u * inv_var;
+      den += u * u * inv_var;
+    }
+    if (!(den > 0)) continue;
+    const double alpha = num / den;
+    if (alpha < shadow_.min_brightness || alpha > shadow_.max_brightness) continue;
+    double cd2 = 0;
+    for (int c = 0; c < channels_; ++c) {
+      const double z = (value[c] - alpha * Mean(pixel, i, c)) / Sigma(pixel, i, c);
+      cd2 += z * z;
+    }
+    if (cd2 <= max_cd2) return true;
+  }
+  return false;
 }
 
 double BackgroundModel::LogDensity(int pixel, std::span<const std::uint8_t> value) const {

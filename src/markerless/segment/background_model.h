@@ -82,19 +82,38 @@ struct ShadowSuppressionOptions {
   bool Check(std::string* why = nullptr) const;
 };
 
-// Per-frame global gain compensation (auto-exposure, sensor gain flicker). Before classifying, the
-// frame's gain g is estimated as the median over a sparse grid (every grid_step-th pixel in x and
-// y) of the ratio r = sum_c x_c / sum_c u_ic, i the component whose ratio is nearest 1; samples
-// with r outside [1 / (1 + max_gain_change), 1 + max_gain_change] (likely foreground) or with a
-// dark background (sum_c u_ic < d min_level) are left out. The median comes from a fixed
-// histogram of kGainBins bins over that range (no allocation, deterministic). Then x / g is
-// classified. g = 1 when fewer than min_sample_fraction of the grid samples are usable.
+// Per-frame global intensity compensation (auto-exposure, sensor gain flicker, contrast / tone
+// changes of real cameras). The frame is compared with the model on a sparse grid (every
+// grid_step-th pixel in x and y) in two passes: first g0 = the median of
+// r = sum_c x_c / (1/k sum_i sum_c u_ic); then for each sample i = the component whose ratio
+// r_i = sum_c x_c / sum_c u_ic is nearest g0 (the period the frame matches best), and the
+// frame's gain g = the median of r_i. Samples with a ratio outside [1 / (1 + max_gain_change),
+// 1 + max_gain_change] (likely foreground) or with a dark background (sum_c u < d min_level)
+// are left out. Medians come from a fixed histogram of kGainBins bins over that range (no
+// allocation, deterministic). g = 1 and nothing is compensated when fewer than
+// min_sample_fraction of the grid samples are usable (in either pass).
+//   tone_curve = false: every channel value is divided by g (x' = x / g).
+//   tone_curve = true: a global transfer function per channel, x_c = T_c(u_c), is estimated
+//     instead: the background level range [0, 256) is cut into level_bins equal bins and
+//     g_c,l = the median of x_c / u_ic over the samples whose u_ic falls in bin l (channel
+//     ratios inside the same range; bins with fewer than min_bin_samples samples take the
+//     nearest estimated bin of the channel, or g). T_c(u) = u g_c(u), g_c piecewise linear
+//     between the bin centres (constant outside), made non-decreasing; then x'_c = T_c^-1(x_c)
+//     (a 256-entry table per channel and frame). When no estimated bin differs from g by more
+//     than tone_significance standard errors of its median (1.2533 s / sqrt(n), s = IQR / 1.349
+//     of the bin's ratios), the frame is treated as a pure gain (x / g; the faster path). An exposure change of a real camera is not a
+//     pure gain: dark levels change much more than bright ones (sports2d/demo.mp4: ratio 0.55 at
+//     level 48, 1.0 at level 170 within one frame), which a single g cannot undo.
 struct GainCompensationOptions {
-  bool enabled = false;                // estimate and divide out the frame's gain (on in CaptureModelDefaults)
+  bool enabled = false;                // estimate and undo the frame's gain (on in CaptureModelDefaults)
   int grid_step = 8;                   // [pixels] sampling grid step, >= 1
-  double max_gain_change = 0.25;       // samples with |ratio| outside 1 (+/-) this are excluded
+  double max_gain_change = 1.0;        // ratios outside [1 / (1 + this), 1 + this] are excluded
   double min_level = 20.0;             // [levels] darker background samples are excluded
   double min_sample_fraction = 0.25;   // fewer usable samples: g = 1
+  bool tone_curve = true;              // per-channel transfer function (above) instead of one g
+  int level_bins = 8;                  // tone-curve level bins over [0, 256), 1..kMaxLevelBins
+  int min_bin_samples = 24;            // fewer samples in a level bin: its nearest neighbour's ratio
+  double tone_significance = 4.0;      // [standard errors] a bin's |g_c,l - g| needed for a tone curve
   bool Check(std::string* why = nullptr) const;
 };
 
@@ -117,7 +136,9 @@ struct ClassifyStats {
   std::int64_t foreground_pixels = 0;  // final foreground (shadows excluded)
   std::int64_t shadow_pixels = 0;      // foreground by density, then called shadow
   std::int64_t exact_evaluations = 0;  // pixels that needed the exact log-sum-exp
-  double gain = 1.0;                   // the frame's estimated gain g (1 when compensation is off)
+  double gain = 1.0;                   // the frame's estimated gain g (1 when compensation is off;
+                                       // with a tone curve, the median over all levels)
+  bool tone_curve = false;             // a tone curve (not g alone) was applied
   double ForegroundFraction() const { return pixels > 0 ? double(foreground_pixels) / pixels : 0; }
 };
 
@@ -139,6 +160,7 @@ class BackgroundModel {
   static constexpr double kMinWeight = 1e-3;
   static constexpr int kHistogramBinsPerNat = 64;
   static constexpr int kGainBins = 256;
+  static constexpr int kMaxLevelBins = 16;
 
   BackgroundModel() = default;
 
@@ -193,6 +215,10 @@ class BackgroundModel {
   double LogTerm(int pixel, int component) const;    // a_i
   // Exact log p(x) in double precision from the stored parameters (slow; a reference).
   double LogDensity(int pixel, std::span<const std::uint8_t> value) const;
+  // The shadow test (file comment; shadow_options() bounds) of a gain-compensated value x (levels,
+  // model channels) at `pixel`, in double precision from the stored parameters (a reference for
+  // the float kernel, which agrees except within float rounding of a bound).
+  bool IsShadowPixel(int pixel, std::span<const double> value) const;
 
  private:
   template <int D>
@@ -200,8 +226,11 @@ class BackgroundModel {
   // D: model channels; InC: frame channels (3 with D = 1: luma on load).
   template <int D, int InC = D>
   ClassifyStats ClassifyImpl(const std::uint8_t* frame, std::uint8_t* mask, float* log_p) const;
+  // Estimates the frame's gain and tone curve (GainCompensationOptions); returns g. When a tone
+  // curve is applied (*tone_used) it writes the input table lut[c * 256 + v] = 128 x'_c for frame
+  // value v of model channel c (luma when InC = 3, D = 1); otherwise x' = x / g.
   template <int D, int InC = D>
-  double EstimateGainImpl(const std::uint8_t* frame) const;
+  double EstimateGainImpl(const std::uint8_t* frame, float* lut, bool* tone_used) const;
   void CheckFrame(int width, int height, int channels, int frame_index) const;
   // Sizes *mask (and *log_likelihood when given) to the model; returns the log-likelihood
   // buffer or nullptr. Reuses buffers that already have the right size.

@@ -384,6 +384,138 @@ TEST(BackgroundModelTest, ShadowSuppressionKeepsColouredRegion) {
   EXPECT_GT(plain_shadow_fg, 0.97 * 600);
 }
 
+// x -> clamp(round(f(x))) on every value of a frame.
+template <typename ImageT, typename F>
+ImageT MapValues(ImageT frame, F f) {
+  for (std::uint8_t& v : frame.data)
+    v = static_cast<std::uint8_t>(std::clamp(std::lround(f(static_cast<double>(v))), 0L, 255L));
+  return frame;
+}
+
+double ForegroundFraction(const GrayImage& mask) {
+  return double(std::count(mask.data.begin(), mask.data.end(), 255)) / mask.data.size();
+}
+
+// A global gain change (auto-exposure) of 1.15 with a person-sized foreground square: background
+// with compensation, foreground without; the square stays foreground either way.
+TEST(BackgroundModelTest, GainCompensationUndoesGlobalGain) {
+  for (const int d : {3, 1}) {
+    SCOPED_TRACE(d == 3 ? "colour" : "gray");
+    const Mixture mix = MakeMixture(41, 96, 72, d, {-3, 0, 3});
+    BackgroundModelOptions options;
+    options.colour = d == 3;
+    options.gain.enabled = true;
+    options.gain.grid_step = 4;
+    RandomStream random(43);
+    BackgroundModel model;
+    GrayImage mask;
+    ClassifyStats with, without;
+    double estimated = 0;
+    auto classify = [&](const auto& frame) { return model.Classify(frame, &mask); };
+    auto run = [&](const auto& background, auto frame) {
+      model = BackgroundModel::Learn("cam1", background, options);
+      frame = MapValues(frame, [](double v) { return 1.15 * v; });
+      for (int y = 20; y < 50; ++y)  // 12% of the image: random values
+        for (int x = 30; x < 60; ++x)
+          for (int c = 0; c < d; ++c) frame.data[(y * 96 + x) * d + c] = static_cast<std::uint8_t>(random.Index(256));
+      estimated = model.EstimateGain(frame);
+      with = classify(frame);
+      int square = 0;
+      for (int y = 20; y < 50; ++y)
+        for (int x = 30; x < 60; ++x) square += mask.at(x, y) == 255;
+      EXPECT_GT(square, (d == 3 ? 0.95 : 0.75) * 900);  // gray: 1-D, random values match more often
+      GainCompensationOptions off = options.gain;
+      off.enabled = false;
+      model.set_gain_options(off);
+      without = classify(frame);
+      EXPECT_EQ(model.EstimateGain(frame), 1.0);
+    };
+    if (d == 3) {
+      run(SampleBackground<RgbImage>(mix, 20, 42), SampleFrame<RgbImage>(mix, 1, &random));
+    } else {
+      run(SampleBackground<GrayImage>(mix, 20, 42), SampleFrame<GrayImage>(mix, 1, &random));
+    }
+    EXPECT_NEAR(estimated, 1.15, 0.01);
+    EXPECT_NEAR(with.gain, 1.15, 0.01);
+    EXPECT_EQ(without.gain, 1.0);
+    const double square_fraction = 900.0 / (96 * 72);
+    EXPECT_LT(double(with.foreground_pixels) / with.pixels, square_fraction + 0.005);
+    EXPECT_GT(double(without.foreground_pixels) / without.pixels, square_fraction + 0.4);
+  }
+}
+
+// A contrast change of a real camera's exposure: dark levels drop much more than bright ones,
+// x = u (0.55 + 0.45 u / 255). The tone curve undoes it; one gain cannot.
+TEST(BackgroundModelTest, ToneCurveUndoesExposureChange) {
+  const Mixture mix = MakeMixture(47, 160, 120, 3, {-3, 0, 3}, 40, 230);
+  const auto frames = SampleBackground<RgbImage>(mix, 20, 48);
+  BackgroundModelOptions options;
+  options.gain.enabled = true;
+  options.gain.grid_step = 4;
+  BackgroundModel model = BackgroundModel::Learn("cam1", frames, options);
+  RandomStream random(49);
+  const RgbImage plain = SampleFrame<RgbImage>(mix, 1, &random);
+  const RgbImage exposed = MapValues(plain, [](double v) { return v * (0.55 + 0.45 * v / 255); });
+  GrayImage mask;
+  // An unchanged frame is a pure gain (g ~ 1, no table).
+  const ClassifyStats same = model.Classify(plain, &mask);
+  EXPECT_FALSE(same.tone_curve);
+  EXPECT_NEAR(same.gain, 1.0, 0.01);
+  const ClassifyStats tone = model.Classify(exposed, &mask);
+  EXPECT_TRUE(tone.tone_curve);
+  EXPECT_LT(ForegroundFraction(mask), 0.01);
+  GainCompensationOptions gain_only = options.gain;
+  gain_only.tone_curve = false;
+  model.set_gain_options(gain_only);
+  const ClassifyStats single = model.Classify(exposed, &mask);
+  EXPECT_FALSE(single.tone_curve);
+  EXPECT_LT(single.gain, 0.95);
+  EXPECT_GT(ForegroundFraction(mask), 0.3);
+  // Bad tone options are rejected.
+  GainCompensationOptions bad = options.gain;
+  bad.level_bins = BackgroundModel::kMaxLevelBins + 1;
+  EXPECT_THROW(model.set_gain_options(bad), InvalidInputError);
+  bad = options.gain;
+  bad.min_bin_samples = 0;
+  EXPECT_THROW(model.set_gain_options(bad), InvalidInputError);
+}
+
+// The vectorised float shadow test agrees with the double reference (IsShadowPixel) on
+// foreground pixels of every kind: shadows, brightened pixels, hue shifts.
+TEST(BackgroundModelTest, ShadowKernelMatchesDoubleReference) {
+  const Mixture mix = MakeMixture(53, 64, 48, 3, {-12, 0, 12}, 70, 220, 2.5, 6.0);
+  BackgroundModelOptions options;
+  options.shadow.enabled = true;
+  options.shadow.mask_value = 128;
+  const BackgroundModel model =
+      BackgroundModel::Learn("cam1", SampleBackground<RgbImage>(mix, 20, 54), options);
+  RandomStream random(55);
+  RgbImage frame = SampleFrame<RgbImage>(mix, 0, &random);
+  for (std::size_t p = 0; p < frame.NumPixels(); ++p) {
+    const double alpha = random.Uniform(0.3, 1.1), hue = random.Uniform() < 0.5 ? 0 : random.Uniform(-30, 30);
+    for (int c = 0; c < 3; ++c) {
+      const double v = alpha * frame.data[p * 3 + c] + (c == 0 ? hue : c == 2 ? -hue : 0);
+      frame.data[p * 3 + c] = static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L));
+    }
+  }
+  GrayImage mask;
+  const ClassifyStats stats = model.Classify(frame, &mask);
+  int tested = 0, shadows = 0, mismatches = 0;
+  for (std::size_t p = 0; p < frame.NumPixels(); ++p) {
+    if (mask.data[p] == 0) continue;  // background by density: the shadow test does not run
+    const double x[3] = {double(frame.data[p * 3]), double(frame.data[p * 3 + 1]), double(frame.data[p * 3 + 2])};
+    const bool reference = model.IsShadowPixel(static_cast<int>(p), x);
+    ++tested;
+    shadows += reference;
+    mismatches += reference != (mask.data[p] == 128);
+  }
+  EXPECT_GT(tested, 1000);
+  EXPECT_GT(shadows, 200);
+  EXPECT_LT(shadows, tested - 200);
+  EXPECT_LE(mismatches, tested / 1000);
+  EXPECT_EQ(stats.shadow_pixels, std::count(mask.data.begin(), mask.data.end(), 128));
+}
+
 TEST(BackgroundModelTest, StreamRunsInPlaceWithBoundedState) {
   const Mixture mix = MakeMixture(37, 64, 48, 3, {-20, 0, 20});
   const auto frames = SampleBackground<RgbImage>(mix, 10, 38);

@@ -2,18 +2,13 @@
 
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
 #include <filesystem>
 #include <string>
 
-#include "markerless/body/body_builders.h"
-#include "markerless/body/builtin_motion.h"
-#include "markerless/body/humanoid.h"
 #include "markerless/image/image_io.h"
 #include "markerless/io/capture.h"
 #include "markerless/segment/mask_metrics.h"
-#include "markerless/synth/capture_synthesizer.h"
+#include "markerless/synth/synth_testing.h"
 #include "markerless/util/error.h"
 #include "markerless/util/testing.h"
 
@@ -22,40 +17,18 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A small synthetic capture: the humanoid walk, 2 cameras at 160x120, 8 frames at 60 Hz, 3
-// background periods of `per_period` frames, procedural room, sensor noise on, floor shadows.
+// The shared test capture (synth/synth_testing.h: 2 cameras at 160x120, 8 frames, 3 background
+// periods of `per_period` frames); tests that change files work on a copy.
 fs::path MakeCapture(const fs::path& out, int per_period = 5) {
-  const Skeleton skeleton = MakeSampleHumanoid();
-  const Motion motion = MakeWalkMotion(
-      skeleton, {.duration_s = 0.2, .frame_rate_hz = 120.0, .path_radius_m = 1.0});
-  const BodyModel body = MakeProceduralBody(skeleton);
-  const Rig rig = MakePresetRig("ring:2", 160, 120);
-  SynthOptions options;
-  options.seed = 3;
-  options.last_frame = 14;  // source frames 0..14 at 120 Hz -> 8 frames at 60 Hz
-  options.background_frames_per_period = per_period;
-  SynthesizeCapture(skeleton, motion, body, rig, options, out);
-  return out;
+  testing::TestCaptureOptions options;
+  options.background_per_period = per_period;
+  return testing::MakeTestCapture(out, options);
 }
 
-// The shared capture (synthesised once); tests that change files work on a copy.
-// Synthesised once per process, outside the per-test temp folders (MakeTempDir empties the
-// running test's folder on every call).
-const fs::path& SharedCapture() {
-  static const fs::path dir = [] {
-    const fs::path base = fs::temp_directory_path() /
-                          ("markerless_capture_segmenter_test_" + std::to_string(::getpid()));
-    fs::remove_all(base);
-    return MakeCapture(base / "capture");
-  }();
-  return dir;
-}
+const fs::path& SharedCapture() { return testing::SharedTestCapture(); }
 
-// A copy in `dir` (a test's MakeTempDir()).
 fs::path CopyOfCapture(const fs::path& dir, const std::string& name) {
-  const fs::path copy = dir / name;
-  fs::copy(SharedCapture(), copy, fs::copy_options::recursive);
-  return copy;
+  return testing::CopyTestCapture(SharedCapture(), dir, name);
 }
 
 TEST(MaskMetricsTest, CountsAndRatios) {

@@ -124,6 +124,40 @@ const BackgroundModel& Model(bool colour, bool shadows) {
   return models[colour][shadows];
 }
 
+// Colour with the capture defaults' classification options: gain compensation (tone curve
+// allowed) and shadow suppression.
+const BackgroundModel& GainModel() {
+  static const BackgroundModel model = [] {
+    BackgroundModelOptions o;
+    o.shadow.enabled = true;
+    o.gain.enabled = true;
+    return BackgroundModel::Learn("bench", GetData().background, o);
+  }();
+  return model;
+}
+
+void BM_ClassifyGainShadows(benchmark::State& state) {
+  const Data& data = GetData();
+  const BackgroundModel& model = GainModel();
+  GrayImage mask(kWidth, kHeight);
+  std::int64_t tone = 0;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const ClassifyStats stats = model.Classify(data.test[i++ % kTestFrames], &mask);
+    tone += stats.tone_curve;
+    benchmark::DoNotOptimize(mask.data.data());
+    benchmark::ClobberMemory();
+  }
+  double f1 = 0;
+  for (int f = 0; f < kTestFrames; ++f) {
+    model.Classify(data.test[f], &mask);
+    f1 += F1(mask, data.truth[f]) / kTestFrames;
+  }
+  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["tone_fraction"] = double(tone) / std::max<std::int64_t>(state.iterations(), 1);
+  state.counters["f1"] = f1;
+}
+
 void BM_Classify(benchmark::State& state, bool colour, bool shadows) {
   const Data& data = GetData();
   const BackgroundModel& model = Model(colour, shadows);
@@ -228,6 +262,7 @@ BENCHMARK_CAPTURE(BM_Classify, colour, true, false)->Unit(benchmark::kMillisecon
 BENCHMARK_CAPTURE(BM_Mog2, colour, true, false)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Classify, colour_shadows, true, true)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Mog2, colour_shadows, true, true)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ClassifyGainShadows)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Classify, gray, false, false)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Mog2, gray, false, false)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Learn, colour_em2, true, 2)->Unit(benchmark::kMillisecond)->Iterations(2);

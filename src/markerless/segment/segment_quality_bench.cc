@@ -14,8 +14,9 @@
 // order, applied with learningRate 0 to the test frames. Pixels: a mask pixel is foreground when
 // it is 255 (mask_metrics.h); counts are summed over all frames and cameras.
 //
-// Usage: segment_quality_bench [--size WxH] [--frames N] [--work DIR] [--dump DIR]
+// Usage: segment_quality_bench [--size WxH] [--frames N] [--work DIR] [--dump DIR] [--dump-every N]
 //   [--fpr F] [--min-sigma S] [--opening R] [--closing R] [--max-hole F] [--keep F] [--no-gain]
+//   [--no-tone] [--level-bins N] [--max-gain-change F]
 //   --dump DIR writes frame, ground truth and masks of a few frames as PNG for inspection.
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -23,6 +24,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/video/background_segm.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -52,6 +54,7 @@ struct Config {
   int frames = 40;
   fs::path work = fs::temp_directory_path() / "markerless_segment_quality";
   fs::path dump;
+  int dump_every = 13;  // --dump-every: frames dumped (frame % this == 0)
   bool verbose = false;
   BackgroundModelOptions model = CaptureModelDefaults();  // --fpr, --min-sigma: to try others
   MaskCleanupOptions cleanup = CaptureCleanupDefaults();  // --opening, --closing, --max-hole  // per (camera, frame) counts of the raw masks of ours
@@ -109,7 +112,7 @@ GrayImage FromMat(const cv::Mat& mat) {
 
 void Dump(const Config& config, const std::string& what, int camera, int frame,
           const GrayImage& mask) {
-  if (config.dump.empty() || frame % 13 != 0) return;
+  if (config.dump.empty() || frame % config.dump_every != 0) return;
   fs::create_directories(config.dump);
   WritePng(config.dump / fmt::format("{}_c{}_f{:02}.png", what, camera, frame), mask);
 }
@@ -153,10 +156,18 @@ int Main(int argc, char** argv) {
       config.cleanup.max_hole_area_fraction = std::stod(next());
     } else if (arg == "--keep") {
       config.cleanup.keep_fraction_of_largest = std::stod(next());
+    } else if (arg == "--no-tone") {
+      config.model.gain.tone_curve = false;
+    } else if (arg == "--level-bins") {
+      config.model.gain.level_bins = std::stoi(next());
+    } else if (arg == "--max-gain-change") {
+      config.model.gain.max_gain_change = std::stod(next());
     } else if (arg == "--no-gain") {
       config.model.gain.enabled = false;
     } else if (arg == "--verbose") {
       config.verbose = true;
+    } else if (arg == "--dump-every") {
+      config.dump_every = std::max(1, std::stoi(next()));
     } else if (arg == "--dump") {
       config.dump = next();
     } else {
@@ -203,22 +214,29 @@ int Main(int argc, char** argv) {
         for (int frame = 0; frame < capture.NumFrames(); ++frame) {
           const RgbImage image = capture.ReadFrame(camera, frame);
           const GrayImage truth = capture.ReadGroundTruthMask(camera, frame);
-          segmenter.Segment(camera, image, frame, &mask);
+          const FrameSegmentStats stats = segmenter.Segment(camera, image, frame, &mask);
           row.raw.Add(mask, truth);
           if (config.verbose) {
             const MaskMetrics m = CompareMasks(mask, truth);
-            std::fprintf(stderr, "%s pass %d camera %d frame %d: TP %lld FP %lld FN %lld\n",
+            std::fprintf(stderr, "%s pass %d camera %d frame %d: TP %lld FP %lld FN %lld gain %.4f\n",
                          spec.name.c_str(), shadow_pass, camera, frame, (long long)m.true_positives,
-                         (long long)m.false_positives, (long long)m.false_negatives);
+                         (long long)m.false_positives, (long long)m.false_negatives,
+                         stats.classify.gain);
           }
           const std::string tag = shadow_pass == 0 ? "ours" : "ours_shadow";
           Dump(config, spec.name + "_" + tag + "_raw", camera, frame, mask);
           cleaner.Clean(&mask);
           row.cleaned.Add(mask, truth);
+          if (config.verbose) {
+            const MaskMetrics m = CompareMasks(mask, truth);
+            std::fprintf(stderr, "%s pass %d camera %d frame %d cleaned: TP %lld FP %lld FN %lld\n",
+                         spec.name.c_str(), shadow_pass, camera, frame, (long long)m.true_positives,
+                         (long long)m.false_positives, (long long)m.false_negatives);
+          }
           Dump(config, spec.name + "_" + tag + "_clean", camera, frame, mask);
           if (shadow_pass == 0) {
             Dump(config, spec.name + "_truth", camera, frame, truth);
-            if (!config.dump.empty() && frame % 13 == 0)
+            if (!config.dump.empty() && frame % config.dump_every == 0)
               WritePng(config.dump / fmt::format("{}_frame_c{}_f{:02}.png", spec.name, camera, frame),
                        image);
           }

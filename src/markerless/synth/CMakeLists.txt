@@ -14,3 +14,11 @@ markerless_add_test(synth backdrop_test SOURCES backdrop_test.cc LINK markerless
 markerless_add_test(synth capture_synthesizer_test SOURCES capture_synthesizer_test.cc LINK markerless_synth)
 
 markerless_add_benchmark(synth synth_benchmark SOURCES synth_benchmark.cc LINK markerless_synth)
+
+# Small synthetic captures shared by the tests of later modules (segment, track, eval, exe).
+if(MARKERLESS_BUILD_TESTS)
+  markerless_add_library(synth_testing
+    SOURCES synth_testing.cc
+    PUBLIC_LINK markerless_synth markerless_body markerless_camera markerless_util
+    PRIVATE_LINK fmt::fmt)
+endif()

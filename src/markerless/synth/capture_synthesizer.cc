@@ -15,6 +15,7 @@
 #include "markerless/body/skinning.h"
 #include "markerless/geometry/rotation.h"
 #include "markerless/image/image_io.h"
+#include "markerless/io/body_file.h"
 #include "markerless/io/body_source.h"
 #include "markerless/io/bvh.h"
 #include "markerless/io/calibration_io.h"
@@ -376,6 +377,9 @@ SynthSummary SynthesizeCapture(const Skeleton& skeleton, const Motion& motion,
   WriteCalibration(root / "calibration.yml", written_rig);
   WriteCalibration(root / "ground_truth" / "calibration_true.yml", rig);
   WriteBvh(root / "ground_truth" / "motion.bvh", skeleton, placed, {.metres_per_unit = 1.0});
+  // The actor body (its own skeleton, skin and layout), so a tracker can use the subject's exact
+  // body; motion.bvh's frames are re-expressed for BVH, the placed frames apply to this skeleton.
+  SaveBody(root / "ground_truth" / "body.glb", body);
 
   const int total_items = (num_frames + num_background) * num_cameras;
   int done_items = 0;
@@ -546,6 +550,7 @@ SynthSummary SynthesizeCapture(const Skeleton& skeleton, const Motion& motion,
       "motion.bvh, joints.json and the images are in the calibration world (the source motion "
       "placed by world_from_motion, folded into the root channels); metres";
   manifest.provenance["ground_truth_calibration"] = "ground_truth/calibration_true.yml";
+  manifest.provenance["ground_truth_body"] = "ground_truth/body.glb";
   manifest.provenance["calibration_error"] =
       perturb ? fmt::format("calibration.yml perturbed: {} deg, {} m, focal {} (images rendered "
                             "with ground_truth/calibration_true.yml)",

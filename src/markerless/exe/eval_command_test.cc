@@ -1,0 +1,222 @@
+#include "markerless/exe/eval_command.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "markerless/exe/commands.h"  // RunEval
+#include "markerless/image/image_io.h"
+#include "markerless/io/capture.h"
+#include "markerless/synth/synth_testing.h"
+#include "markerless/util/error.h"
+#include "markerless/util/file_util.h"
+#include "markerless/util/testing.h"
+
+namespace markerless {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+const fs::path& SharedCapture() { return testing::SharedTestCapture(); }
+
+GroundTruthJoints CaptureTruth() {
+  const auto truth = Capture::Open(SharedCapture()).ReadGroundTruthJoints();
+  if (!truth) throw Error("the test capture has no ground-truth joints");
+  return *truth;
+}
+
+// A hand-made result folder (result.json + joints.json in track's format) whose joints are the
+// capture's truth for frames first..first+count-1, moved by `shift` [m].
+fs::path MakeResult(const fs::path& dir, int first, int count, const Eigen::Vector3d& shift,
+                    double rate_hz = 0, const GroundTruthJoints* joints_override = nullptr) {
+  const GroundTruthJoints truth = CaptureTruth();
+  GroundTruthJoints joints;
+  if (joints_override) {
+    joints = *joints_override;
+  } else {
+    joints.joint_names = truth.joint_names;
+    joints.frame_rate_hz = truth.frame_rate_hz;
+    for (int k = 0; k < count; ++k) {
+      std::vector<Eigen::Vector3d> frame = truth.positions.at(first + k);
+      for (Eigen::Vector3d& p : frame) p += shift;
+      joints.positions.push_back(frame);
+    }
+  }
+  fs::create_directories(dir);
+  WriteGroundTruthJoints(dir / "joints.json", joints);
+  nlohmann::json info = {
+      {"format", "markerless-tracking-result"}, {"format_version", 1}, {"complete", true},
+      {"capture", fs::absolute(SharedCapture()).string()}, {"first_frame", first},
+      {"frame_count", count}, {"frame_rate_hz", rate_hz > 0 ? rate_hz : truth.frame_rate_hz},
+      {"body", "body.glb"}, {"state", "state.csv"}, {"joints", "joints.json"},
+      {"motion_bvh", "motion.bvh"}, {"motion_asf", ""}, {"motion_amc", ""}, {"log", "log.csv"},
+      {"options", nlohmann::json::object()}, {"provenance", {{"command", "hand-made"}}}};
+  WriteFileAtomically(dir / "result.json", [&](std::ostream& out) { out << info.dump(2); });
+  return dir;
+}
+
+int RunCommand(std::vector<std::string> args) {
+  args.insert(args.begin(), "markerless eval");
+  std::vector<char*> argv;
+  for (std::string& arg : args) argv.push_back(arg.data());
+  return RunEval(static_cast<int>(argv.size()), argv.data());
+}
+
+TEST(EvalCommandTest, ShiftedTruthGivesTenMillimetresAndWritesEveryFile) {
+  const fs::path result = MakeResult(testing::MakeTempDir() / "result", 2, 4, {0, 0.006, 0.008});
+  EvalCommandOptions options;
+  options.capture = SharedCapture();
+  options.result = result;
+  options.plot.width = 720;
+  options.plot.height = 360;
+  const EvalCommandResult out = RunEvalImpl(options);
+  EXPECT_EQ(out.out_dir, result / "eval");
+  EXPECT_EQ(out.info.first_frame, 2);
+  ASSERT_EQ(out.evaluation.frames.size(), 4u);
+  EXPECT_EQ(out.evaluation.frames.front().frame, 2);
+  EXPECT_EQ(out.evaluation.frames.back().frame, 5);
+  EXPECT_NEAR(out.evaluation.summary.mpjpe_mm, 10.0, 1e-6);
+  EXPECT_NEAR(out.evaluation.summary.root_aligned_mm, 0.0, 1e-6);
+  EXPECT_NEAR(out.evaluation.summary.orientation_deg, 0.0, 1e-4);
+
+  ASSERT_EQ(out.files.size(), 4u);
+  const nlohmann::json summary =
+      nlohmann::json::parse(ReadFileToString(result / "eval" / "summary.json"));
+  EXPECT_NEAR(summary["mpjpe_mm"].get<double>(), 10.0, 1e-6);
+  EXPECT_NEAR(summary["mpjpe_root_aligned_mm"].get<double>(), 0.0, 1e-6);
+  EXPECT_NEAR(summary["orientation_error_deg"].get<double>(), 0.0, 1e-4);
+  EXPECT_EQ(summary["frames"], 4);
+  EXPECT_EQ(summary["frames_over_100mm"], 0);
+  EXPECT_EQ(summary["frames_excluded"], 0);
+  EXPECT_EQ(summary["per_joint_mm"].size(), 15u);
+  EXPECT_EQ(summary["inputs"]["result_complete"], "true");
+
+  std::stringstream csv(ReadFileToString(result / "eval" / "per_frame.csv"));
+  std::string line;
+  int rows = -1;
+  while (std::getline(csv, line)) ++rows;
+  EXPECT_EQ(rows, 4);
+  for (const char* name : {"error_position.png", "error_orientation.png"}) {
+    const RgbImage image = ReadImageRgb(result / "eval" / name);
+    EXPECT_EQ(image.width, 720) << name;
+    EXPECT_EQ(image.height, 360) << name;
+  }
+}
+
+TEST(EvalCommandTest, CommandLineWithOutAndNoPlots) {
+  const fs::path dir = testing::MakeTempDir();
+  const fs::path result = MakeResult(dir / "result", 0, 3, {0.05, 0, 0});
+  EXPECT_EQ(RunCommand({SharedCapture().string(), result.string(), "--out",
+                        (dir / "report").string(), "--no-plots", "--threshold", "40", "--quiet"}),
+            0);
+  const nlohmann::json summary = nlohmann::json::parse(ReadFileToString(dir / "report" / "summary.json"));
+  EXPECT_NEAR(summary["mpjpe_mm"].get<double>(), 50.0, 1e-6);
+  EXPECT_EQ(summary["frames_over_100mm"], 3);  // over the 40 mm threshold given
+  EXPECT_EQ(summary["threshold_mm"], 40.0);
+  EXPECT_TRUE(fs::exists(dir / "report" / "per_frame.csv"));
+  EXPECT_FALSE(fs::exists(dir / "report" / "error_position.png"));
+  EXPECT_FALSE(fs::exists(result / "eval"));
+  // Bad flags: CLI11 reports and returns non-zero without throwing.
+  EXPECT_NE(RunCommand({SharedCapture().string(), result.string(), "--threshold", "-1"}), 0);
+  EXPECT_NE(RunCommand({SharedCapture().string()}), 0);
+}
+
+void ExpectInvalid(const EvalCommandOptions& options, const std::vector<std::string>& texts) {
+  try {
+    RunEvalImpl(options);
+    ADD_FAILURE() << "no error; expected " << texts.front();
+  } catch (const InvalidInputError& error) {
+    for (const std::string& text : texts) EXPECT_THAT(error.what(), HasSubstr(text));
+  }
+}
+
+TEST(EvalCommandTest, ResultLongerThanCaptureIsAnError) {
+  const int frames = Capture::Open(SharedCapture()).NumFrames();
+  const fs::path result = MakeResult(testing::MakeTempDir() / "result", 2, frames - 2, {0, 0, 0});
+  // result.json says one frame more than the capture has after frame 2.
+  nlohmann::json info = nlohmann::json::parse(ReadFileToString(result / "result.json"));
+  info["frame_count"] = frames - 1;
+  WriteFileAtomically(result / "result.json", [&](std::ostream& out) { out << info.dump(); });
+  EvalCommandOptions options;
+  options.capture = SharedCapture();
+  options.result = result;
+  ExpectInvalid(options, {"different lengths", (result / "result.json").string(), "capture.json",
+                          fmt::format("covers frames 2..{}", frames)});
+  EXPECT_FALSE(fs::exists(result / "eval" / "summary.json"));
+}
+
+TEST(EvalCommandTest, JointsFileLengthDifferentFromResultJsonIsAnError) {
+  const fs::path result = MakeResult(testing::MakeTempDir() / "result", 1, 3, {0, 0, 0});
+  nlohmann::json info = nlohmann::json::parse(ReadFileToString(result / "result.json"));
+  info["frame_count"] = 4;
+  WriteFileAtomically(result / "result.json", [&](std::ostream& out) { out << info.dump(); });
+  EvalCommandOptions options;
+  options.capture = SharedCapture();
+  options.result = result;
+  ExpectInvalid(options, {(result / "joints.json").string(), "has 3 frames", "frame_count 4"});
+}
+
+TEST(EvalCommandTest, DifferentFrameRateIsAnError) {
+  const fs::path result = MakeResult(testing::MakeTempDir() / "result", 0, 2, {0, 0, 0}, 25.0);
+  EvalCommandOptions options;
+  options.capture = SharedCapture();
+  options.result = result;
+  ExpectInvalid(options, {"different frame rates", "25 Hz"});
+}
+
+TEST(EvalCommandTest, JointNamesThatDoNotMatchAreAnError) {
+  GroundTruthJoints joints = CaptureTruth();
+  joints.positions.resize(2);
+  for (std::string& name : joints.joint_names)
+    if (name == "l_elbow") name = "LeftElbow";
+  const fs::path result =
+      MakeResult(testing::MakeTempDir() / "result", 0, 2, {0, 0, 0}, 0, &joints);
+  EvalCommandOptions options;
+  options.capture = SharedCapture();
+  options.result = result;
+  ExpectInvalid(options, {(result / "joints.json").string(), "do not match", "missing l_elbow"});
+}
+
+TEST(EvalCommandTest, CaptureWithoutGroundTruthJointsIsAnError) {
+  const fs::path dir = testing::MakeTempDir();
+  const fs::path capture = testing::CopyTestCapture(SharedCapture(), dir, "no_truth");
+  CaptureManifest manifest = ReadCaptureManifest(capture / kCaptureManifestFile);
+  ASSERT_FALSE(manifest.ground_truth_joints.empty());
+  manifest.ground_truth_joints.clear();
+  WriteCaptureManifest(capture / kCaptureManifestFile, manifest);
+  EvalCommandOptions options;
+  options.capture = capture;
+  options.result = MakeResult(dir / "result", 0, 2, {0, 0, 0});
+  ExpectInvalid(options, {"has no ground-truth joints", (capture / "capture.json").string()});
+}
+
+TEST(EvalCommandTest, MissingInputsAndGnuplot) {
+  const fs::path dir = testing::MakeTempDir();
+  EvalCommandOptions options;
+  options.capture = SharedCapture();
+  options.result = dir / "no_result";
+  EXPECT_THROW(RunEvalImpl(options), IoError);  // result.json missing
+  options.result = MakeResult(dir / "result", 0, 2, {0, 0, 0});
+  options.plot.gnuplot = "/nonexistent/gnuplot";
+  try {
+    RunEvalImpl(options);
+    ADD_FAILURE() << "no error";
+  } catch (const IoError& error) {
+    EXPECT_THAT(error.what(), HasSubstr("gnuplot"));
+  }
+  // The numbers are written before the plots are attempted.
+  EXPECT_TRUE(fs::exists(options.result / "eval" / "summary.json"));
+  EXPECT_FALSE(fs::exists(options.result / "eval" / "error_position.png"));
+  options.capture = dir / "no_capture";
+  EXPECT_THROW(RunEvalImpl(options), IoError);
+}
+
+}  // namespace
+}  // namespace markerless

@@ -1,0 +1,157 @@
+// The annealed particle filter (Deutscher & Reid) over a body's tracking state.
+//
+// State: the body's DofLayout (body_model.h): rotations [rad], translations [m]. Each frame runs
+// M annealing layers of N particles:
+//   layer 1   particles = the previous frame's resampled set moved by the temporal model
+//             (zero velocity: unchanged; constant velocity: + the last estimate's velocity,
+//             v = x_{t-1} - x_{t-2}, angles wrapped), then perturbed with P_0;
+//   each layer m = 1..M: energies E_i (energy.h), lambda_m = SolveAnnealingExponent(E, alpha),
+//             w_i = exp(-lambda_m E_i) normalised; for m < M systematic resampling
+//             (annealing.h) and a Gaussian step with diagonal covariance P_m = alpha^m P_0
+//             (stddev sqrt(alpha^m) sigma_0) for the next layer.
+//   estimate  the weighted mean of layer M (see FrameEstimate::state); layer M is then resampled
+//             systematically to form the set the next frame starts from.
+// Perturbation: bounded DOFs are reflected into their limits (ReflectIntoLimits, never clamped);
+// "circular" rotation DOFs (unbounded, or limits spanning the whole circle, like the root's
+// [-pi, pi]) are wrapped to (-pi, pi] instead.
+//
+// Randomness: particle i of layer m in frame t draws only from RandomStream(seed, id(t, m, i)),
+// and each resampling offset from its own stream id(t, m, N) — so particles are independent of
+// thread scheduling and the results are byte-identical for any thread count. Energies are
+// computed in parallel (oneTBB, `threads` workers, one EnergyScratch per thread); sums over
+// particles run serially in index order.
+//
+// Hierarchical (partitioned) annealing: the DOFs are split into stage 1 = root + spine/neck/head
+// (joints outside the limbs) and stage 2 = limbs (descendants of the hips and clavicles/
+// shoulders). The first ceil(M/2) layers perturb only stage 1 (stage-2 DOFs keep each particle's
+// values), the remaining layers only stage 2, each stage starting at sigma_0 and shrinking by
+// alpha per layer; so a frame costs the same N M energy evaluations as the flat schedule. The
+// temporal velocity is applied to all DOFs in the first layer.
+//
+// Lost tracking: a frame is `lost` when its estimate's energy E > 2 median and E > median + 0.1,
+// median = the running median of the last (up to) 15 energies of frames not flagged lost; at
+// least 5 such frames are needed before anything is flagged. Lost frames do not enter the
+// history, so the flag persists until the energy returns to its running level.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "markerless/body/body_model.h"
+#include "markerless/body/dof_layout.h"
+#include "markerless/track/energy.h"
+#include "markerless/track/observation.h"
+
+namespace markerless {
+
+enum class TemporalModel { kZeroVelocity, kConstantVelocity };
+
+// "zero" / "constant".
+const char* TemporalModelName(TemporalModel model);
+
+struct AnnealingOptions {
+  int particles = 200;             // N (>= 1)
+  int layers = 10;                 // M (>= 1; >= 2 when hierarchical)
+  double survival_rate = 0.5;      // alpha_m, all layers, in (0, 1]
+  Eigen::VectorXd initial_stddev;  // sqrt of diag P_0 per state DOF [rad or m], finite, >= 0;
+                                   // empty: DefaultInitialStddev(layout)
+  TemporalModel temporal = TemporalModel::kZeroVelocity;
+  bool hierarchical = false;       // partitioned annealing (file comment), same total evaluations
+  std::uint64_t seed = 1;          // every random draw derives from it
+  int threads = 0;                 // worker threads (>= 0); 0: all cores; results identical for any
+  bool Check(std::string* why = nullptr) const;
+};
+
+// The default sigma_0 per state DOF, sized for frame-to-frame motion of a 60 Hz walk (1 m/s:
+// the root moves 1.7 cm per frame, hips and shoulders up to ~0.04 rad, knees ~0.08 rad):
+//   translation (any)                              0.01 m
+//   rotation of the root joint                     0.02 rad (1.1 deg)
+//   rotation of any other joint                    0.05 rad (2.9 deg)
+// each capped at a quarter of the DOF's limit range. Tuned on the synthetic walk of
+// tracker_test.cc (cylinder body, ring:4 at 160x120, N 200, M 10): sigma x0.35..x0.7 of these
+// tracked alike (24-47 mm over seeds), x1.4 and x2 worse (the root translation dominates the
+// energy: 1 cm moves E by ~0.05 at this resolution).
+Eigen::VectorXd DefaultInitialStddev(const DofLayout& layout);
+
+struct LayerStats {
+  double lambda = 0;       // annealing exponent of the layer
+  double ess = 0;          // effective sample size of its weights (= survival_rate N when solvable)
+  double min_energy = 0;   // over its particles
+  double mean_energy = 0;  // unweighted mean over its particles
+};
+
+struct FrameEstimate {
+  int frame = 0;
+  // Weighted mean of the last layer: translations and bounded single angles arithmetically;
+  // circular single angles by CircularMean; joints whose three rotation channels are all in the
+  // state by QuaternionMean, converted back to the joint's Euler order (of the two Euler
+  // solutions, the one inside the limits and nearest the best particle).
+  Eigen::VectorXd state;
+  Eigen::VectorXd best_state;   // lowest-energy particle of the last layer
+  double energy = 0;            // E(state)
+  double best_energy = 0;
+  EnergyTerms terms;            // of state
+  std::vector<LayerStats> layers;
+  int evaluations = 0;          // likelihood evaluations spent on this frame (N M + 1)
+  double seconds = 0;           // wall time of the frame
+  double skin_seconds = 0, render_seconds = 0;  // per-stage split of the energy: not measured (0)
+  // Added: wall-time split of the frame [s] (sums to about `seconds`).
+  double sample_seconds = 0;     // temporal model + perturbation (parallel)
+  double energy_seconds = 0;     // particle energies (parallel)
+  double weight_seconds = 0;     // lambda solve, weights, statistics, resampling (serial)
+  double estimate_seconds = 0;   // weighted mean + its energy (serial)
+  bool lost = false;            // energy jumped far above its running level (file comment)
+};
+
+class AnnealedParticleFilter {
+ public:
+  // body.layout is the state; keeps a copy of what it needs from `body`. InvalidInputError for bad
+  // options, a stddev of the wrong size or an empty layout.
+  AnnealedParticleFilter(const BodyModel& body, const AnnealingOptions& options,
+                         const EnergyOptions& energy = {});
+  ~AnnealedParticleFilter();
+  AnnealedParticleFilter(const AnnealedParticleFilter&) = delete;
+  AnnealedParticleFilter& operator=(const AnnealedParticleFilter&) = delete;
+
+  const DofLayout& layout() const;
+  const AnnealingOptions& options() const;  // with initial_stddev filled in
+  const SilhouetteEnergy& energy() const;
+  // For each state DOF: 1 when hierarchical annealing puts it in stage 1 (root/torso), 2 (limbs).
+  const std::vector<int>& dof_stage() const;
+
+  // All particles at `state`; velocity and the lost-tracking history are reset. Circular rotation
+  // DOFs are wrapped first; then InvalidInputError naming the DOF and value when the state has
+  // the wrong size, is NaN or lies outside the limits.
+  void Initialise(const Eigen::VectorXd& state);
+  // Default standing pose (the layout's base-frame values, the mean of the limits where that is
+  // outside them) placed by the silhouettes and Initialise'd:
+  //   position  p = argmin sum_v |(I - d_v d_v^T)(p - c_v)|^2 over usable views (c_v camera centre,
+  //             d_v the unit ray through the view's mask centroid), moved along world_up so the
+  //             body's lowest vertex touches the floor world_up . x = 0, the root over p;
+  //   heading   24 rotations about world_up through the root (15 deg apart) scored by energy;
+  //   refined   by one annealing pass (M layers) on this frame from the best heading.
+  // Returns the state. InvalidInputError for fewer than 2 usable views, parallel rays, a layout
+  // without the 3 root translations, or a zero world_up.
+  Eigen::VectorXd InitialiseStanding(const FrameObservations& first_frame,
+                                     const Eigen::Vector3d& world_up);
+  // One frame: temporal model, M annealing layers, estimate. Deterministic for any thread count
+  // (given the same sequence of calls). Unusable views are skipped with a logged warning;
+  // InvalidInputError when none is usable or before Initialise.
+  FrameEstimate Track(const FrameObservations& observations, int frame_index);
+  // E of a state (allocates its own scratch; not for hot loops).
+  double Evaluate(const FrameObservations& observations, const Eigen::VectorXd& state,
+                  EnergyTerms* terms = nullptr) const;
+
+  // The current particle set (N x D, after the last resampling), for diagnostics and tests.
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& particles() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace markerless

@@ -1,0 +1,395 @@
+#include "markerless/track/tracker.h"
+
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "markerless/body/body_builders.h"
+#include "markerless/body/builtin_motion.h"
+#include "markerless/body/humanoid.h"
+#include "markerless/body/joint_map.h"
+#include "markerless/body/kinematics.h"
+#include "markerless/body/skinning.h"
+#include "markerless/body/tracking_layout.h"
+#include "markerless/camera/rig.h"
+#include "markerless/geometry/rotation.h"
+#include "markerless/render/silhouette.h"
+#include "markerless/util/error.h"
+
+namespace markerless {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// A synthetic capture: the cylinder body on the sample humanoid, a 4-camera ring at 160x120,
+// observations rendered at the true poses (the tracker's body is the actor's).
+struct Scene {
+  Scene() : body(MakeBody()), model(body), eval(MakeEvalJointSet(body.skeleton)) {
+    rig = MakePresetRig("ring:4", 160, 120);
+    renderer = SilhouetteRenderer(SilhouetteRenderOptions{});
+  }
+  static BodyModel MakeBody() {
+    BodyModel body = MakeCylinderBody(MakeSampleHumanoid());
+    body.layout = MakeTrackingLayout(body.skeleton);
+    return body;
+  }
+  // Observations of the body posed at a full skeleton frame.
+  FrameObservations Observe(const Eigen::VectorXd& frame) {
+    FrameObservations obs;
+    obs.views.resize(rig.NumCameras());
+    PoseSkin(model, frame, &skin);
+    for (int c = 0; c < rig.NumCameras(); ++c) {
+      renderer.Render(rig.cameras[c], skin.vertices, model.triangles(), &mask);
+      PrepareViewObservation(rig.cameras[c], mask, ObservationOptions{}, &obs.views[c]);
+    }
+    return obs;
+  }
+  std::array<Eigen::Vector3d, kNumEvalJoints> Joints(const Eigen::VectorXd& frame) const {
+    JointTransforms transforms;
+    ComputeJointTransforms(body.skeleton, frame, &transforms);
+    return EvalJointPositions(eval, transforms);
+  }
+  // Mean 15-joint error [m] of a state against a true full frame.
+  double Error(const Eigen::VectorXd& state, const Eigen::VectorXd& true_frame) const {
+    return MeanEvalJointError(Joints(body.layout.FrameFromState(state)), Joints(true_frame));
+  }
+  Eigen::VectorXd TrueState(const Eigen::VectorXd& frame) const {
+    return FitStateToFrame(body.skeleton, body.layout, eval, frame);
+  }
+
+  BodyModel body;
+  SkinningModel model;
+  EvalJointSet eval;
+  Rig rig;
+  SilhouetteRenderer renderer;
+  SkinningScratch skin;
+  BitMask mask;
+};
+
+Scene& SharedScene() {
+  static Scene* scene = new Scene();
+  return *scene;
+}
+
+Motion Walk(double duration_s, double path_radius_m = 0.0) {
+  WalkMotionOptions options;
+  options.duration_s = duration_s;
+  options.frame_rate_hz = 60.0;
+  options.path_radius_m = path_radius_m;
+  return MakeWalkMotion(SharedScene().body.skeleton, options);
+}
+
+struct SequenceResult {
+  std::vector<FrameEstimate> estimates;
+  std::vector<double> errors;  // [m] per frame
+  double mean_error = 0, max_error = 0;
+};
+
+SequenceResult TrackSequence(const Motion& motion, const AnnealingOptions& options, int frames) {
+  Scene& scene = SharedScene();
+  AnnealedParticleFilter filter(scene.body, options);
+  filter.Initialise(scene.TrueState(motion.Frame(0)));
+  SequenceResult result;
+  for (int f = 1; f <= frames; ++f) {
+    const FrameObservations obs = scene.Observe(motion.Frame(f));
+    result.estimates.push_back(filter.Track(obs, f));
+    const double error = scene.Error(result.estimates.back().state, motion.Frame(f));
+    result.errors.push_back(error);
+    result.mean_error += error / frames;
+    result.max_error = std::max(result.max_error, error);
+  }
+  return result;
+}
+
+AnnealingOptions SmallOptions() {
+  AnnealingOptions options;
+  options.particles = 100;
+  options.layers = 6;
+  options.threads = 2;
+  options.seed = 7;
+  options.hierarchical = true;  // tracks far better than flat at this small N (see the benchmark)
+  return options;
+}
+
+TEST(AnnealedParticleFilter, TracksAWalkFromTheTruth) {
+  const Motion motion = Walk(0.5);
+  const SequenceResult result = TrackSequence(motion, SmallOptions(), 20);
+  std::printf("hierarchical, zero velocity: mean %.1f mm, max %.1f mm\n", 1e3 * result.mean_error,
+              1e3 * result.max_error);
+  EXPECT_LT(result.mean_error, 0.040);
+  EXPECT_LT(result.max_error, 0.080);
+  for (const FrameEstimate& e : result.estimates) {
+    EXPECT_FALSE(e.lost) << "frame " << e.frame;
+    EXPECT_EQ(e.evaluations, 100 * 6 + 1);
+    ASSERT_EQ(e.layers.size(), 6u);
+    for (const LayerStats& layer : e.layers) {
+      EXPECT_NEAR(layer.ess, 50.0, 1e-3);  // survival rate 0.5 of 100
+      EXPECT_GE(layer.mean_energy, layer.min_energy);
+    }
+    EXPECT_EQ(e.best_energy, e.layers.back().min_energy);  // the best particle of the last layer
+    EXPECT_GT(e.energy, 0.0);
+    EXPECT_LT(e.energy, 0.5);
+    EXPECT_NEAR(e.terms.total, e.energy, 1e-12);
+    EXPECT_EQ(e.terms.views, 4);
+    EXPECT_GT(e.seconds, 0.0);
+  }
+}
+
+TEST(AnnealedParticleFilter, ConstantVelocityTracksTheWalk) {
+  AnnealingOptions options = SmallOptions();
+  options.temporal = TemporalModel::kConstantVelocity;
+  const SequenceResult result = TrackSequence(Walk(0.5), options, 20);
+  std::printf("hierarchical, constant velocity: mean %.1f mm, max %.1f mm\n",
+              1e3 * result.mean_error, 1e3 * result.max_error);
+  // The velocity of noisy estimates (~1-2 cm per frame at 160x120) adds noise: looser bound.
+  EXPECT_LT(result.mean_error, 0.060);
+}
+
+TEST(AnnealedParticleFilter, FlatScheduleTracksWithTheSameEvaluations) {
+  AnnealingOptions options = SmallOptions();
+  options.hierarchical = false;
+  options.particles = 150;
+  options.layers = 8;
+  const SequenceResult result = TrackSequence(Walk(0.5), options, 20);
+  std::printf("flat: mean %.1f mm, max %.1f mm\n", 1e3 * result.mean_error,
+              1e3 * result.max_error);
+  EXPECT_LT(result.mean_error, 0.060);
+  for (const FrameEstimate& e : result.estimates) EXPECT_EQ(e.evaluations, 150 * 8 + 1);
+  // Root and spine/neck DOFs are stage 1, limbs stage 2.
+  Scene& scene = SharedScene();
+  AnnealedParticleFilter filter(scene.body, options);
+  for (int d = 0; d < filter.layout().Size(); ++d) {
+    const std::string& name = filter.layout().dofs[d].name;
+    const bool torso = name.rfind("root.", 0) == 0 || name.rfind("lowerneck.", 0) == 0;
+    EXPECT_EQ(filter.dof_stage()[d], torso ? 1 : 2) << name;
+  }
+}
+
+// Walking a circle starting with heading pi: the root heading straddles +-pi.
+TEST(AnnealedParticleFilter, AveragesTheRootRotationAcrossPi) {
+  const Motion motion = Walk(0.3, 1.5);
+  Scene& scene = SharedScene();
+  AnnealingOptions options = SmallOptions();
+  AnnealedParticleFilter filter(scene.body, options);
+  filter.Initialise(scene.TrueState(motion.Frame(0)));
+  const Skeleton& skeleton = scene.body.skeleton;
+  int straddling = 0;
+  for (int f = 1; f <= 8; ++f) {
+    const FrameEstimate e = filter.Track(scene.Observe(motion.Frame(f)), f);
+    const Eigen::VectorXd frame = scene.body.layout.FrameFromState(e.state);
+    const Eigen::Matrix3d estimated = JointMotionRotation(skeleton.joint(0), &frame[0]);
+    const Eigen::Matrix3d truth = JointMotionRotation(skeleton.joint(0), &motion.frames(f, 0));
+    const Eigen::VectorXd best = scene.body.layout.FrameFromState(e.best_state);
+    const Eigen::Matrix3d best_rotation = JointMotionRotation(skeleton.joint(0), &best[0]);
+    // The mean lies within the (tight) last layer, not flipped by a wrap; the cylinder torso is
+    // round, so the heading itself is only loosely observed.
+    EXPECT_LT(RotationAngleBetween(estimated, best_rotation), 3.0 * kPi / 180.0) << "frame " << f;
+    EXPECT_LT(RotationAngleBetween(estimated, truth), 15.0 * kPi / 180.0) << "frame " << f;
+    EXPECT_LT(scene.Error(e.state, motion.Frame(f)), 0.045) << "frame " << f;
+    // The particles' headings (root rotation about Y) lie on both sides of +-pi.
+    bool positive = false, negative = false;
+    for (int i = 0; i < filter.particles().rows(); ++i) {
+      Eigen::VectorXd particle_frame =
+          scene.body.layout.FrameFromState(filter.particles().row(i).transpose());
+      const Eigen::Matrix3d r = JointMotionRotation(skeleton.joint(0), &particle_frame[0]);
+      const double heading = std::atan2(r(0, 2), r(2, 2));
+      positive |= heading > 0;
+      negative |= heading < 0;
+    }
+    straddling += positive && negative;
+    for (int d = 0; d < e.state.size(); ++d) {
+      EXPECT_GE(e.state[d], scene.body.layout.dofs[d].limits.lower);
+      EXPECT_LE(e.state[d], scene.body.layout.dofs[d].limits.upper);
+    }
+  }
+  EXPECT_GT(straddling, 0);
+}
+
+TEST(AnnealedParticleFilter, SameResultsForOneAndTwoThreads) {
+  const Motion motion = Walk(0.2);
+  for (const bool hierarchical : {false, true}) {
+    AnnealingOptions options = SmallOptions();
+    options.particles = 40;
+    options.layers = 4;
+    options.temporal = TemporalModel::kConstantVelocity;
+    options.hierarchical = hierarchical;
+    std::vector<SequenceResult> results;
+    for (const int threads : {1, 2}) {
+      options.threads = threads;
+      results.push_back(TrackSequence(motion, options, 4));
+    }
+    for (std::size_t f = 0; f < results[0].estimates.size(); ++f) {
+      const FrameEstimate& a = results[0].estimates[f];
+      const FrameEstimate& b = results[1].estimates[f];
+      ASSERT_EQ(a.state.size(), b.state.size());
+      EXPECT_EQ(std::memcmp(a.state.data(), b.state.data(), a.state.size() * sizeof(double)), 0);
+      EXPECT_EQ(std::memcmp(a.best_state.data(), b.best_state.data(),
+                            a.best_state.size() * sizeof(double)),
+                0);
+      EXPECT_EQ(a.energy, b.energy);
+      for (std::size_t m = 0; m < a.layers.size(); ++m) {
+        EXPECT_EQ(a.layers[m].lambda, b.layers[m].lambda);
+        EXPECT_EQ(a.layers[m].mean_energy, b.layers[m].mean_energy);
+      }
+    }
+    // A different seed gives a different (but still valid) result.
+    options.seed = 8;
+    const SequenceResult other = TrackSequence(motion, options, 4);
+    EXPECT_NE(other.estimates.back().state, results[0].estimates.back().state);
+  }
+}
+
+TEST(AnnealedParticleFilter, FlagsLostTrackingWhenTheEnergyJumps) {
+  const Motion motion = Walk(0.3);
+  Scene& scene = SharedScene();
+  AnnealingOptions options = SmallOptions();
+  options.particles = 50;
+  options.layers = 4;
+  AnnealedParticleFilter filter(scene.body, options);
+  filter.Initialise(scene.TrueState(motion.Frame(0)));
+  for (int f = 1; f <= 8; ++f) EXPECT_FALSE(filter.Track(scene.Observe(motion.Frame(f)), f).lost);
+  // The person jumps 1 m sideways: far outside the particles' reach.
+  Eigen::VectorXd jumped = motion.Frame(9);
+  jumped[0] += 1.0;
+  const FrameEstimate e = filter.Track(scene.Observe(jumped), 9);
+  EXPECT_TRUE(e.lost) << "energy " << e.energy;
+}
+
+TEST(AnnealedParticleFilter, EmptyViewIsSkippedAndNoViewThrows) {
+  const Motion motion = Walk(0.1);
+  Scene& scene = SharedScene();
+  AnnealingOptions options = SmallOptions();
+  options.particles = 30;
+  options.layers = 3;
+  AnnealedParticleFilter filter(scene.body, options);
+  filter.Initialise(scene.TrueState(motion.Frame(0)));
+  FrameObservations obs = scene.Observe(motion.Frame(1));
+  BitMask empty(160, 120);
+  PrepareViewObservation(scene.rig.cameras[2], empty, ObservationOptions{}, &obs.views[2]);
+  ASSERT_FALSE(obs.views[2].usable);
+  const FrameEstimate e = filter.Track(obs, 1);
+  EXPECT_EQ(e.terms.views, 3);
+  EXPECT_LT(scene.Error(e.state, motion.Frame(1)), 0.05);
+  for (ViewObservation& view : obs.views)
+    PrepareViewObservation(scene.rig.cameras[0], empty, ObservationOptions{}, &view);
+  EXPECT_THROW(filter.Track(obs, 2), InvalidInputError);
+}
+
+TEST(AnnealedParticleFilter, InitialiseStandingFindsPositionAndHeading) {
+  Scene& scene = SharedScene();
+  const Skeleton& skeleton = scene.body.skeleton;
+  // The rest (T) pose lifted onto the floor, moved off-centre and turned by 100 degrees.
+  AnnealingOptions options = SmallOptions();
+  options.layers = 8;
+  AnnealedParticleFilter filter(scene.body, options);
+  Eigen::VectorXd truth = skeleton.RestFrame();
+  {
+    const Eigen::VectorXd rest = skeleton.RestFrame();
+    double lowest = 1e9;
+    for (const Eigen::Vector3d& p : ComputeJointPositions(skeleton, rest)) lowest = std::min(lowest, p.y());
+    truth[0] = 0.3;
+    truth[1] = -lowest + 0.04;  // the feet's skin reaches a few cm below the joints
+    truth[2] = -0.2;
+  }
+  const Eigen::Vector3d q = EulerFromRotation(AxisRotation(Axis::kY, 100.0 * kPi / 180.0),
+                                              skeleton.joint(0).rotation_order);
+  // Root channels are Tx Ty Tz Rx Ry Rz; rotation_order ZYX -> (Rz, Ry, Rx) = q.
+  truth[3] = q[2];
+  truth[4] = q[1];
+  truth[5] = q[0];
+  const FrameObservations obs = scene.Observe(truth);
+  const Eigen::VectorXd state = filter.InitialiseStanding(obs, Eigen::Vector3d::UnitY());
+  const double error = scene.Error(state, truth);
+  std::printf("standing initialisation error %.1f mm\n", 1e3 * error);
+  EXPECT_LT(error, 0.06);
+  // The filter is initialised there: tracking the same observation stays close.
+  EXPECT_LT(scene.Error(filter.Track(obs, 0).state, truth), 0.06);
+  // Bad input: one usable view, zero up.
+  FrameObservations one = obs;
+  BitMask empty(160, 120);
+  for (int c = 1; c < 4; ++c)
+    PrepareViewObservation(scene.rig.cameras[c], empty, ObservationOptions{}, &one.views[c]);
+  EXPECT_THROW(filter.InitialiseStanding(one, Eigen::Vector3d::UnitY()), InvalidInputError);
+  EXPECT_THROW(filter.InitialiseStanding(obs, Eigen::Vector3d::Zero()), InvalidInputError);
+}
+
+TEST(AnnealedParticleFilter, RejectsBadOptionsAndStates) {
+  Scene& scene = SharedScene();
+  auto make = [&](auto change) {
+    AnnealingOptions options = SmallOptions();
+    change(&options);
+    return std::make_unique<AnnealedParticleFilter>(scene.body, options);
+  };
+  EXPECT_THROW(make([](AnnealingOptions* o) { o->particles = 0; }), InvalidInputError);
+  EXPECT_THROW(make([](AnnealingOptions* o) { o->layers = 0; }), InvalidInputError);
+  EXPECT_THROW(make([](AnnealingOptions* o) { o->survival_rate = 0.0; }), InvalidInputError);
+  EXPECT_THROW(make([](AnnealingOptions* o) { o->survival_rate = 1.5; }), InvalidInputError);
+  EXPECT_THROW(make([](AnnealingOptions* o) { o->threads = -1; }), InvalidInputError);
+  EXPECT_THROW(make([](AnnealingOptions* o) { o->initial_stddev = Eigen::VectorXd::Ones(3); }),
+               InvalidInputError);
+  EXPECT_THROW(make([](AnnealingOptions* o) {
+                 o->initial_stddev = Eigen::VectorXd::Constant(25, -0.1);
+               }),
+               InvalidInputError);
+  EXPECT_THROW(make([](AnnealingOptions* o) {
+                 o->hierarchical = true;
+                 o->layers = 1;
+               }),
+               InvalidInputError);
+  std::string why;
+  AnnealingOptions bad;
+  bad.particles = -3;
+  EXPECT_FALSE(bad.Check(&why));
+  EXPECT_THAT(why, ::testing::HasSubstr("particles -3"));
+  EXPECT_TRUE(AnnealingOptions{}.Check());
+
+  auto filter = make([](AnnealingOptions*) {});
+  EXPECT_EQ(filter->options().initial_stddev.size(), filter->layout().Size());
+  const Motion motion = Walk(0.1);
+  EXPECT_THROW(filter->Track(scene.Observe(motion.Frame(0)), 0), InvalidInputError);
+  Eigen::VectorXd state = scene.TrueState(motion.Frame(0));
+  EXPECT_THROW(filter->Initialise(state.head(5)), InvalidInputError);
+  // A knee beyond its limit: the message names the DOF and the value.
+  int knee = -1;
+  for (int d = 0; d < filter->layout().Size(); ++d)
+    if (filter->layout().dofs[d].name == "ltibia.Rx") knee = d;
+  ASSERT_GE(knee, 0);
+  state[knee] = 3.5;
+  try {
+    filter->Initialise(state);
+    ADD_FAILURE() << "no exception";
+  } catch (const InvalidInputError& error) {
+    EXPECT_THAT(error.what(), ::testing::HasSubstr("ltibia.Rx"));
+    EXPECT_THAT(error.what(), ::testing::HasSubstr("3.5"));
+  }
+  state[knee] = std::nan("");
+  EXPECT_THROW(filter->Initialise(state), InvalidInputError);
+  // A root heading outside [-pi, pi] is wrapped, not rejected.
+  state = scene.TrueState(motion.Frame(0));
+  state[4] += 2.0 * kPi;
+  EXPECT_NO_THROW(filter->Initialise(state));
+  EXPECT_NEAR(filter->particles()(0, 4), state[4] - 2.0 * kPi, 1e-12);
+}
+
+TEST(DefaultInitialStddev, MatchesTheDocumentedValues) {
+  const DofLayout& layout = SharedScene().body.layout;
+  const Eigen::VectorXd sigma = DefaultInitialStddev(layout);
+  ASSERT_EQ(sigma.size(), layout.Size());
+  for (int d = 0; d < layout.Size(); ++d) {
+    const std::string& name = layout.dofs[d].name;
+    double expected = name.rfind("root.T", 0) == 0   ? 0.01
+                      : name.rfind("root.R", 0) == 0 ? 0.02
+                                                     : 0.05;
+    expected = std::min(expected, 0.25 * (layout.dofs[d].limits.upper - layout.dofs[d].limits.lower));
+    EXPECT_DOUBLE_EQ(sigma[d], expected) << name;
+  }
+}
+
+}  // namespace
+}  // namespace markerless
