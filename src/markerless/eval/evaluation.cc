@@ -292,9 +292,16 @@ void WriteEvaluationSummary(const std::filesystem::path& path, const Evaluation&
   root["orientation_undefined_frames"] = s.orientation_undefined;
   root["frames"] = s.frames;
   root["frames_excluded"] = s.frames_excluded;
-  root["frames_over_100mm"] = s.frames_over_threshold;
-  root["fraction_over_100mm"] = s.fraction_over_threshold;
+  // frames_over_100mm is always over 100 mm (the name says so); the chosen threshold has its own
+  // keys.
+  int over_100mm = 0;
+  for (const FrameEvaluation& f : evaluation.frames)
+    if (f.evaluated && f.mpjpe_mm > 100.0) ++over_100mm;
+  root["frames_over_100mm"] = over_100mm;
+  root["fraction_over_100mm"] = s.frames > 0 ? static_cast<double>(over_100mm) / s.frames : 0.0;
   root["threshold_mm"] = s.threshold_mm;
+  root["frames_over_threshold"] = s.frames_over_threshold;
+  root["fraction_over_threshold"] = s.fraction_over_threshold;
   root["max_frame_error_mm"] = any ? NumberOrNull(s.max_frame_error_mm) : Json(nullptr);
   root["max_error_frame"] = any ? Json(s.max_error_frame) : Json(nullptr);
   root["first_frame"] = evaluation.frames.empty() ? Json(nullptr) : Json(evaluation.frames.front().frame);

@@ -112,8 +112,9 @@ void SummariseEvaluation(Evaluation* evaluation, double threshold_mm);
 //   {"format": "markerless-evaluation", "format_version": 1, "mpjpe_mm", "mpjpe_std_mm",
 //    "median_mpjpe_mm", "mpjpe_root_aligned_mm", "mpjpe_root_aligned_std_mm",
 //    "orientation_error_deg", "orientation_error_std_deg", "max_orientation_error_deg",
-//    "orientation_undefined_frames", "frames", "frames_excluded", "frames_over_100mm" (over
-//    threshold_mm), "fraction_over_100mm", "threshold_mm", "max_frame_error_mm",
+//    "orientation_undefined_frames", "frames", "frames_excluded", "frames_over_100mm" (always
+//    100 mm), "fraction_over_100mm", "threshold_mm", "frames_over_threshold",
+//    "fraction_over_threshold", "max_frame_error_mm",
 //    "max_error_frame", "first_frame", "last_frame", "per_joint_mm": {name: mm},
 //    "excluded": [{"frame", "reason"}], "inputs": {key: value, ...}}
 // NaN / undefined values are written as null. `inputs` (e.g. capture, result paths) is copied

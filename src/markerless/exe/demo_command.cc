@@ -9,6 +9,7 @@
 // folder gets report.md (what to look at, the figures), summary.json and everything made.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -25,6 +26,7 @@
 #include "markerless/camera/rig.h"
 #include "markerless/camera/camera.h"
 #include "markerless/exe/commands.h"
+#include "markerless/eval/plots.h"
 #include "markerless/exe/eval_command.h"
 #include "markerless/exe/overlay_command.h"
 #include "markerless/exe/segment_command.h"
@@ -73,6 +75,23 @@ int RunDemoImpl(const DemoOptions& options) {
                    options.seconds);
   MARKERLESS_CHECK(options.picture_frames >= 1 && options.picture_frames <= 12,
                    "--pictures {} is not in 1..12", options.picture_frames);
+  {
+    AnnealingOptions tracker;
+    tracker.particles = options.particles;
+    tracker.layers = options.layers;
+    tracker.threads = options.threads;
+    std::string why;
+    MARKERLESS_CHECK(tracker.Check(&why), "demo: {}", why);
+  }
+  // Plots need gnuplot (installed by scripts/install_dependencies.sh); without it the report has
+  // every number but no plot.
+  bool plots = true;
+  try {
+    FindGnuplot();
+  } catch (const IoError& e) {
+    plots = false;
+    spdlog::warn("demo: no error plots: {}", e.what());
+  }
   // Everything is written into a temporary folder that replaces the report at the end, so a
   // failure leaves no half-written report.
   StagedDirectory output(options.output, options.overwrite);
@@ -220,6 +239,7 @@ int RunDemoImpl(const DemoOptions& options) {
     EvalCommandOptions eval;
     eval.capture = capture_dir;
     eval.result = track.out;
+    eval.plots = plots;
     result.eval = RunEvalImpl(eval);
     tracked.push_back(std::move(result));
   }

@@ -4,7 +4,10 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <system_error>
 
@@ -25,6 +28,51 @@ bool SameFolder(const fs::path& a, const fs::path& b) {
   const fs::path cb = fs::weakly_canonical(b, error_b);
   if (error_a || error_b) return a == b;
   return ca == cb;
+}
+
+}  // namespace
+
+namespace {
+
+// The result must come from a body with the subject's proportions: the median length over frames
+// of each limb and torso segment between evaluation joints (a rigid skeleton keeps them constant)
+// must agree with the ground truth's within max(30 mm, 20 %). Otherwise the errors would measure
+// a different skeleton, not the tracking: InvalidInputError naming the segment and both lengths.
+void CheckSameBoneLengths(const GroundTruthJoints& truth, const GroundTruthJoints& estimate,
+                          const std::string& truth_name, const std::string& estimate_name) {
+  const std::array<int, kNumEvalJoints> t = FindEvalJoints(truth.joint_names, truth_name);
+  const std::array<int, kNumEvalJoints> e = FindEvalJoints(estimate.joint_names, estimate_name);
+  using J = EvalJoint;
+  const std::array<std::pair<J, J>, 11> segments = {{
+      {J::kPelvis, J::kThorax},          {J::kLeftHip, J::kRightHip},
+      {J::kLeftShoulder, J::kRightShoulder}, {J::kLeftHip, J::kLeftKnee},
+      {J::kLeftKnee, J::kLeftAnkle},     {J::kRightHip, J::kRightKnee},
+      {J::kRightKnee, J::kRightAnkle},   {J::kLeftShoulder, J::kLeftElbow},
+      {J::kLeftElbow, J::kLeftWrist},    {J::kRightShoulder, J::kRightElbow},
+      {J::kRightElbow, J::kRightWrist}}};
+  const auto median_length = [](const GroundTruthJoints& joints, int a, int b) {
+    std::vector<double> lengths;
+    for (const std::vector<Eigen::Vector3d>& frame : joints.positions) {
+      if (a >= static_cast<int>(frame.size()) || b >= static_cast<int>(frame.size())) continue;
+      const double length = (frame[a] - frame[b]).norm();
+      if (std::isfinite(length)) lengths.push_back(length);
+    }
+    if (lengths.empty()) return std::numeric_limits<double>::quiet_NaN();
+    std::nth_element(lengths.begin(), lengths.begin() + lengths.size() / 2, lengths.end());
+    return lengths[lengths.size() / 2];
+  };
+  for (const auto& [a, b] : segments) {
+    const int ia = static_cast<int>(a), ib = static_cast<int>(b);
+    const double truth_length = median_length(truth, t[ia], t[ib]);
+    const double estimate_length = median_length(estimate, e[ia], e[ib]);
+    if (!std::isfinite(truth_length) || !std::isfinite(estimate_length)) continue;
+    MARKERLESS_CHECK(
+        std::abs(estimate_length - truth_length) <= std::max(0.030, 0.2 * truth_length),
+        "the result's skeleton does not match the ground truth's: segment {}-{} is {:.0f} mm in "
+        "{} but {:.0f} mm in {} (track with a body of the subject's proportions)",
+        EvalJointName(a), EvalJointName(b), estimate_length * 1e3, estimate_name,
+        truth_length * 1e3, truth_name);
+  }
 }
 
 }  // namespace
@@ -91,6 +139,7 @@ EvalCommandResult RunEvalImpl(const EvalCommandOptions& options) {
                      info.frame_count);
   }
 
+  CheckSameBoneLengths(*truth, estimate, truth_file.string(), estimate_file.string());
   out.evaluation = EvaluateJoints(*truth, estimate, info.first_frame, options.evaluation,
                                   truth_file.string(), estimate_file.string());
 
@@ -107,6 +156,11 @@ EvalCommandResult RunEvalImpl(const EvalCommandOptions& options) {
   WriteEvaluationSummary(out.files.back(), out.evaluation, inputs);
   out.files.push_back(out.out_dir / "per_frame.csv");
   WriteEvaluationCsv(out.files.back(), out.evaluation);
+  // No plot of an earlier evaluation may stay beside these numbers.
+  for (const char* name : {"error_position.png", "error_orientation.png"}) {
+    std::error_code ignored;
+    fs::remove(out.out_dir / name, ignored);
+  }
   if (options.plots) {
     const std::string label = fs::absolute(options.result).lexically_normal().filename().string();
     for (fs::path& png : WriteErrorPlots(out.evaluation, out.out_dir, label, options.plot))

@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -110,6 +111,52 @@ TEST(EvalCommandTest, ShiftedTruthGivesTenMillimetresAndWritesEveryFile) {
   }
 }
 
+TEST(EvalCommandTest, ResultOfABodyWithOtherProportionsIsRejected) {
+  // The truth scaled by 1.5 about the pelvis: every segment is 50 % longer (a different subject).
+  GroundTruthJoints scaled = CaptureTruth();
+  scaled.positions.resize(3);
+  for (std::vector<Eigen::Vector3d>& frame : scaled.positions) {
+    const Eigen::Vector3d pelvis = frame[0];
+    for (Eigen::Vector3d& p : frame) p = pelvis + 1.5 * (p - pelvis);
+  }
+  const fs::path dir = testing::MakeTempDir();
+  const fs::path result = MakeResult(dir / "result", 0, 3, {0, 0, 0}, 0, &scaled);
+  EvalCommandOptions options;
+  options.capture = SharedCapture();
+  options.result = result;
+  options.plots = false;
+  try {
+    RunEvalImpl(options);
+    FAIL() << "a result of another skeleton was evaluated";
+  } catch (const InvalidInputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("does not match the ground truth"));
+    EXPECT_THAT(e.what(), HasSubstr("mm"));
+  }
+  // The same joints moved rigidly (same proportions) are accepted.
+  EXPECT_NO_THROW(RunEvalImpl({.capture = SharedCapture(),
+                               .result = MakeResult(dir / "moved", 0, 3, {0.2, 0, 0}),
+                               .plots = false}));
+}
+
+TEST(EvalCommandTest, FramesWithMissingGroundTruthAreExcludedAndCounted) {
+  // A copy of the capture whose ground truth lacks the head in frame 1 (null in joints.json).
+  const fs::path dir = testing::MakeTempDir();
+  const fs::path capture = testing::CopyTestCapture(SharedCapture(), dir, "capture");
+  const fs::path joints_file = capture / Capture::Open(capture).manifest().ground_truth_joints;
+  GroundTruthJoints truth = ReadGroundTruthJoints(joints_file);
+  truth.positions[1][2] = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  WriteGroundTruthJoints(joints_file, truth);
+  EvalCommandOptions options;
+  options.capture = capture;
+  options.result = MakeResult(dir / "result", 0, 3, {0.01, 0, 0});
+  options.plots = false;
+  const EvalCommandResult result = RunEvalImpl(options);
+  EXPECT_EQ(result.evaluation.summary.frames, 2);
+  EXPECT_EQ(result.evaluation.summary.frames_excluded, 1);
+  EXPECT_NEAR(result.evaluation.summary.mpjpe_mm, 10.0, 1e-6);  // the excluded frame is not averaged
+  EXPECT_FALSE(result.evaluation.frames[1].evaluated);
+}
+
 TEST(EvalCommandTest, CommandLineWithOutAndNoPlots) {
   const fs::path dir = testing::MakeTempDir();
   const fs::path result = MakeResult(dir / "result", 0, 3, {0.05, 0, 0});
@@ -118,7 +165,8 @@ TEST(EvalCommandTest, CommandLineWithOutAndNoPlots) {
             0);
   const nlohmann::json summary = nlohmann::json::parse(ReadFileToString(dir / "report" / "summary.json"));
   EXPECT_NEAR(summary["mpjpe_mm"].get<double>(), 50.0, 1e-6);
-  EXPECT_EQ(summary["frames_over_100mm"], 3);  // over the 40 mm threshold given
+  EXPECT_EQ(summary["frames_over_threshold"], 3);  // 50 mm: over the 40 mm threshold given
+  EXPECT_EQ(summary["frames_over_100mm"], 0);      // but not over 100 mm
   EXPECT_EQ(summary["threshold_mm"], 40.0);
   EXPECT_TRUE(fs::exists(dir / "report" / "per_frame.csv"));
   EXPECT_FALSE(fs::exists(dir / "report" / "error_position.png"));

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <map>
 #include <sstream>
@@ -48,15 +49,24 @@ std::string Label(const std::string& spec) {
   return label;
 }
 
+// A number, or null when it is not finite (e.g. an undefined orientation error).
+nlohmann::json NumberOrNull(double value) {
+  return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(nullptr);
+}
+double NumberOrNaN(const nlohmann::json& value) {
+  return value.is_null() ? std::numeric_limits<double>::quiet_NaN() : value.get<double>();
+}
+
 nlohmann::json RunToJson(const ExperimentRun& run) {
   return {{"motion", run.motion},         {"body", run.body},
           {"schedule", run.schedule},     {"seed", run.seed},
-          {"frames", run.frames},         {"mpjpe_mm", run.mpjpe_mm},
-          {"root_aligned_mm", run.root_aligned_mm},
-          {"orientation_deg", run.orientation_deg},
-          {"max_frame_mm", run.max_frame_mm},
+          {"frames", run.frames},         {"mpjpe_mm", NumberOrNull(run.mpjpe_mm)},
+          {"root_aligned_mm", NumberOrNull(run.root_aligned_mm)},
+          {"orientation_deg", NumberOrNull(run.orientation_deg)},
+          {"max_frame_mm", NumberOrNull(run.max_frame_mm)},
           {"frames_over_100mm", run.frames_over_100mm},
-          {"fps", run.fps},               {"evaluations", run.evaluations}};
+          {"fps", run.fps},               {"evaluations", run.evaluations},
+          {"settings", run.settings}};
 }
 
 ExperimentRun RunFromJson(const nlohmann::json& j) {
@@ -66,19 +76,21 @@ ExperimentRun RunFromJson(const nlohmann::json& j) {
   run.schedule = j.at("schedule").get<std::string>();
   run.seed = j.at("seed").get<std::uint64_t>();
   run.frames = j.at("frames").get<int>();
-  run.mpjpe_mm = j.at("mpjpe_mm").get<double>();
-  run.root_aligned_mm = j.at("root_aligned_mm").get<double>();
-  run.orientation_deg = j.at("orientation_deg").get<double>();
-  run.max_frame_mm = j.at("max_frame_mm").get<double>();
+  run.mpjpe_mm = NumberOrNaN(j.at("mpjpe_mm"));
+  run.root_aligned_mm = NumberOrNaN(j.at("root_aligned_mm"));
+  run.orientation_deg = NumberOrNaN(j.at("orientation_deg"));
+  run.max_frame_mm = NumberOrNaN(j.at("max_frame_mm"));
   run.frames_over_100mm = j.at("frames_over_100mm").get<int>();
   run.fps = j.at("fps").get<double>();
   run.evaluations = j.at("evaluations").get<std::int64_t>();
+  run.settings = j.at("settings").get<std::string>();
   return run;
 }
 
-// Mean and population standard deviation.
-std::pair<double, double> MeanStd(const std::vector<double>& values) {
-  if (values.empty()) return {0.0, 0.0};
+// Mean and population standard deviation of the finite values (NaN when there is none).
+std::pair<double, double> MeanStd(std::vector<double> values) {
+  std::erase_if(values, [](double v) { return !std::isfinite(v); });
+  if (values.empty()) return {std::numeric_limits<double>::quiet_NaN(), 0.0};
   double sum = 0;
   for (double v : values) sum += v;
   const double mean = sum / values.size();
@@ -108,6 +120,26 @@ void CheckOptions(const ExperimentOptions& options) {
   }
   std::string why;
   MARKERLESS_CHECK(options.annealing.Check(&why), "experiment: {}", why);
+  MARKERLESS_CHECK(options.energy.Check(&why), "experiment: {}", why);
+  MARKERLESS_CHECK(options.observation.Check(&why), "experiment: {}", why);
+}
+
+// The settings a capture depends on; a capture made with other settings is made again.
+std::string CaptureSettings(const ExperimentMotion& motion, const ExperimentOptions& options) {
+  return fmt::format("motion={} {}; actor={}; rig={}; size={}; rate={}; seed={}; masks={}",
+                     motion.skeleton.string(), motion.motion.string(), options.actor, options.rig,
+                     options.size, options.frame_rate_hz, options.capture_seed, options.masks);
+}
+
+// The settings a run depends on (besides its capture, body, schedule and seed).
+std::string RunSettings(const std::string& capture_settings, const ExperimentOptions& options) {
+  const AnnealingOptions& a = options.annealing;
+  return fmt::format(
+      "{}; N={}; M={}; alpha={}; temporal={}; resolution={}; contour_weight={}; truncation={}; "
+      "max_frames={}",
+      capture_settings, a.particles, a.layers, a.survival_rate, TemporalModelName(a.temporal),
+      options.observation.tracking_size, options.energy.contour_weight,
+      options.observation.contour_truncation, options.max_frames);
 }
 
 // Builds (or reuses) the body `skin` on `skeleton` as a body file.
@@ -126,7 +158,10 @@ fs::path EnsureBody(const fs::path& path, const fs::path& skeleton, const std::s
 fs::path EnsureCapture(const ExperimentMotion& motion, const fs::path& actor_body,
                        const ExperimentOptions& options) {
   const fs::path dir = options.out / "captures" / motion.name;
-  bool reuse = !options.overwrite && fs::exists(dir / kCaptureManifestFile);
+  const fs::path settings_file = options.out / "captures" / (motion.name + ".settings");
+  const std::string settings = CaptureSettings(motion, options);
+  bool reuse = !options.overwrite && fs::exists(dir / kCaptureManifestFile) &&
+               fs::exists(settings_file) && ReadFileToString(settings_file) == settings;
   if (reuse && options.masks == "segment") {
     reuse = Capture::Open(dir).manifest().masks.present();
   }
@@ -158,6 +193,8 @@ fs::path EnsureCapture(const ExperimentMotion& motion, const fs::path& actor_bod
     std::printf("experiment: %s: segmentation F1 %.3f IoU %.3f\n", motion.name.c_str(),
                 result.overall.F1(), result.overall.Iou());
   }
+  // Written last: its presence means the capture (and its masks) are complete.
+  WriteFileAtomically(settings_file, [&](std::ostream& out) { out << settings; });
   return dir;
 }
 
@@ -169,9 +206,12 @@ ExperimentRun TrackAndEvaluate(const ExperimentMotion& motion, const fs::path& c
       options.out / "results" / motion.name / (Label(body) + "_" + schedule) / fmt::format("seed{}", seed);
   *result_dir = dir;
   const fs::path run_file = dir / "run.json";
+  const std::string settings = RunSettings(CaptureSettings(motion, options), options);
   if (!options.overwrite && fs::exists(run_file)) {
     try {
-      return RunFromJson(nlohmann::json::parse(ReadFileToString(run_file)));
+      ExperimentRun run = RunFromJson(nlohmann::json::parse(ReadFileToString(run_file)));
+      if (run.settings == settings) return run;
+      spdlog::info("experiment: redoing {} (made with other settings)", dir.string());
     } catch (const std::exception& e) {
       spdlog::warn("experiment: redoing {} ({} unreadable: {})", dir.string(), run_file.string(),
                    e.what());
@@ -215,6 +255,7 @@ ExperimentRun TrackAndEvaluate(const ExperimentMotion& motion, const fs::path& c
   run.frames_over_100mm = summary.frames_over_threshold;
   run.fps = tracked.seconds > 0 ? tracked.frames / tracked.seconds : 0.0;
   run.evaluations = tracked.evaluations;
+  run.settings = settings;
   WriteFileAtomically(run_file, [&](std::ostream& out) { out << RunToJson(run).dump(2) << "\n"; });
   return run;
 }
@@ -344,6 +385,7 @@ ExperimentResult RunExperimentImpl(const ExperimentOptions& options) {
     overlay.out = first_result / "overlay";
     overlay.overwrite = true;
     overlay.overlay.video = false;
+    overlay.overlay.sheet_scale = 0.3;  // a small picture for docs/results
     const OverlayCommandResult drawn = RunOverlayImpl(overlay);
     result.overlay_sheet = drawn.out / "contact_sheet.png";
     result.table += fmt::format("\nOverlay contact sheet: {}\n",
@@ -403,7 +445,11 @@ int RunExperiment(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   options.overlay = !no_overlay;
   options.command_line = "markerless experiment";
-  for (int i = 1; i < argc; ++i) options.command_line += std::string(" ") + argv[i];
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    const bool plain = !arg.empty() && arg.find_first_of(" \t'\"$\\;&|<>*?()") == std::string::npos;
+    options.command_line += plain ? " " + arg : " '" + arg + "'";
+  }
   if (options.makehuman_dir.empty() && data) options.makehuman_dir = *data / "makehuman";
   if (motion_specs.empty()) {
     MARKERLESS_CHECK(data.has_value(),

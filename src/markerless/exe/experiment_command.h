@@ -11,8 +11,9 @@
 //   4. writes OUT/table.md (mean +- std over seeds of the joint error, root-aligned error,
 //      orientation error, frames over 100 mm, frames per second), OUT/runs.csv (one row per run),
 //      and an overlay contact sheet of the first motion tracked with the first body and seed.
-// Every step is resumable: a capture with masks, a result with an evaluation summary are reused
-// unless --overwrite, so an interrupted experiment continues where it stopped. Nothing already
+// Every step is resumable: a capture with masks, a run with its run.json are reused unless
+// --overwrite or their settings (rig, size, rate, seeds, N, M, resolution, ...) differ, so an
+// interrupted experiment continues where it stopped. Nothing already
 // written is lost on failure.
 #pragma once
 
@@ -67,6 +68,8 @@ struct ExperimentRun {
   int frames_over_100mm = 0;
   double fps = 0;                           // tracked frames per second of wall time
   std::int64_t evaluations = 0;             // likelihood evaluations
+  std::string settings;                     // what the run depended on (resuming redoes a run
+                                            // whose settings differ)
 };
 
 struct ExperimentResult {

@@ -358,6 +358,11 @@ TrackCommandResult RunTrackImpl(const TrackCommandOptions& options,
     MARKERLESS_CHECK(truth.has_value(), "--init truth: capture {} has no ground-truth joints",
                      capture.dir().string());
     const auto target = TruthJointsOfFrame(*truth, first_frame);
+    for (int i = 0; i < kNumEvalJoints; ++i)
+      MARKERLESS_CHECK(target[i].allFinite(),
+                       "--init truth: the ground truth of frame {} of capture {} lacks joint '{}' "
+                       "(missing); start at another frame (--frames) or use --init standing",
+                       first_frame, capture.dir().string(), EvalJointName(static_cast<EvalJoint>(i)));
     const Eigen::VectorXd start = AlignedBaseState(body, *eval_set, target);
     StateFitSummary fit;
     initial_state = FitStateToPositions(body.skeleton, body.layout, *eval_set, target, start,
@@ -405,6 +410,7 @@ TrackCommandResult RunTrackImpl(const TrackCommandOptions& options,
   observations.views.resize(capture.NumCameras());
   GrayImage mask;
   double energy_sum = 0, joint_error_sum = 0, joint_error_max = 0;
+  int joint_error_frames = 0;  // frames with complete ground truth
   JointTransforms world_from_joint;
   Eigen::VectorXd frame_values;
   const Timer timer;
@@ -420,20 +426,32 @@ TrackCommandResult RunTrackImpl(const TrackCommandOptions& options,
         ViewObservation& view = observations.views[c];
         PrepareViewObservation(capture.rig().cameras[c], mask, options.observation, &view);
         view.camera_name = names[c];
-        if (!view.usable) {
-          ++result.empty_views;
-          spdlog::warn("camera '{}' frame {}: the mask is empty; tracking this frame from the "
-                       "remaining views",
-                       names[c], frame);
-        }
+        // The tracker warns about each empty view, naming camera and frame.
+        if (!view.usable) ++result.empty_views;
       }
       if (frame == first_frame && !initial_state) {
         filter.InitialiseStanding(observations, capture.manifest().world_up);
       }
-      const FrameEstimate estimate = filter.Track(observations, frame);
-      if (estimate.lost)
-        spdlog::warn("frame {}: tracking lost (energy {:.4f} far above its running level)", frame,
-                     estimate.energy);
+      FrameEstimate estimate;
+      if (observations.NumUsable() == 0 && !tracked.states.empty()) {
+        // Nothing to track from (every mask empty, e.g. the person left the rig's view): keep
+        // the previous frame's pose, flagged lost, and go on with the next frame.
+        spdlog::warn("frame {}: every view's mask is empty; keeping the previous pose (frame "
+                     "flagged lost)",
+                     frame);
+        const FrameEstimate previous_like = [&] {
+          FrameEstimate e;
+          e.frame = frame;
+          e.state = tracked.states.back();
+          e.best_state = e.state;
+          e.energy = e.best_energy = tracked.log.back().energy;
+          e.lost = true;
+          return e;
+        }();
+        estimate = previous_like;
+      } else {
+        estimate = filter.Track(observations, frame);  // warns when tracking is lost
+      }
       tracked.frames.push_back(frame);
       tracked.states.push_back(estimate.state);
       TrackingLogRow& row = tracked.log.emplace_back();
@@ -455,12 +473,18 @@ TrackCommandResult RunTrackImpl(const TrackCommandOptions& options,
       result.lost_frames += estimate.lost ? 1 : 0;
       ++result.frames;
       std::optional<double> joint_error;
-      if (truth) {
+      const bool truth_complete = truth && [&] {
+        for (const Eigen::Vector3d& p : TruthJointsOfFrame(*truth, frame))
+          if (!p.allFinite()) return false;  // a missing joint: no error for this frame
+        return true;
+      }();
+      if (truth_complete) {
         body.layout.FrameFromState(estimate.state, &frame_values);
         ComputeJointTransforms(body.skeleton, frame_values, &world_from_joint);
         joint_error = MeanEvalJointError(EvalJointPositions(*eval_set, world_from_joint),
                                          TruthJointsOfFrame(*truth, frame));
         joint_error_sum += *joint_error;
+        ++joint_error_frames;
         joint_error_max = std::max(joint_error_max, *joint_error);
       }
       if (options.log_every > 0 && result.frames % options.log_every == 0)
@@ -488,8 +512,8 @@ TrackCommandResult RunTrackImpl(const TrackCommandOptions& options,
   }
   result.seconds = timer.ElapsedSeconds();
   result.mean_energy = result.frames ? energy_sum / result.frames : 0.0;
-  if (truth && result.frames) {
-    result.mean_joint_error_m = joint_error_sum / result.frames;
+  if (truth && joint_error_frames > 0) {
+    result.mean_joint_error_m = joint_error_sum / joint_error_frames;
     result.max_joint_error_m = joint_error_max;
   }
   write(true);

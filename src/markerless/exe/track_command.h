@@ -25,6 +25,10 @@
 //             (DOFs not named keep the layout's base values);
 //   ""        truth when the capture has ground-truth joints, else standing.
 //
+// Determinism: with the same seed, state.csv, joints.json/.csv, motion.bvh/.asf/.amc and body.glb
+// are byte-identical for any --threads; log.csv (wall-clock seconds) and result.json (thread
+// count, command line) record the run and differ.
+//
 // Output: RESULT (staged in RESULT.partial, renamed at the end). When tracking fails part-way
 // (an exception after at least one frame was tracked), the frames tracked so far are written
 // with result.json "complete": false, the folder is committed, and the exception is rethrown.

@@ -243,7 +243,7 @@ TEST(TrackCommandTest, EmptyViewMaskIsSkippedWithAWarning) {
       ::testing::internal::GetCapturedStdout() + ::testing::internal::GetCapturedStderr();
   EXPECT_EQ(result.frames, 3);
   EXPECT_EQ(result.empty_views, 1);
-  ExpectContains(logged, "camera '" + opened.rig().cameras[0].name + "' frame 1: the mask is empty");
+  ExpectContains(logged, "frame 1: view '" + opened.rig().cameras[0].name + "' has an empty silhouette");
   const TrackingResult read = ReadTrackingResult(dir / "result");
   EXPECT_EQ(read.log[0].views, 2);
   EXPECT_EQ(read.log[1].views, 1);  // tracked from the other view
@@ -280,9 +280,8 @@ TEST(TrackCommandTest, ExistingOutputNeedsOverwrite) {
   EXPECT_EQ(ReadTrackingResultInfo(dir / "result").frame_count, 1);
 }
 
-TEST(TrackCommandTest, FailingRunKeepsThePartialResult) {
+TEST(TrackCommandTest, FrameWithEveryViewEmptyKeepsThePreviousPoseFlaggedLost) {
   const fs::path dir = testing::MakeTempDir();
-  // Every view of frame 2 empty: the tracker cannot track it.
   const fs::path capture = testing::CopyTestCapture(Capture2(), dir, "capture");
   const Capture opened = Capture::Open(capture);
   for (int c = 0; c < opened.NumCameras(); ++c) {
@@ -292,8 +291,33 @@ TEST(TrackCommandTest, FailingRunKeepsThePartialResult) {
     WritePng(mask_path, empty);
   }
   TrackCommandOptions options = FastOptions(capture, dir / "result");
+  options.frames = "4";
+  ::testing::internal::CaptureStdout();
+  ::testing::internal::CaptureStderr();
+  const TrackCommandResult result = RunTrackImpl(options);
+  const std::string logged =
+      ::testing::internal::GetCapturedStdout() + ::testing::internal::GetCapturedStderr();
+  ExpectContains(logged, "frame 2: every view's mask is empty");
+  EXPECT_EQ(result.frames, 4);
+  EXPECT_EQ(result.empty_views, opened.NumCameras());
+  const TrackingResult read = ReadTrackingResult(dir / "result");
+  EXPECT_TRUE(read.info.complete);
+  EXPECT_EQ(read.states[2], read.states[1]);  // the previous pose, kept
+  EXPECT_TRUE(read.log[2].lost);
+  EXPECT_EQ(read.log[2].views, 0);
+  EXPECT_FALSE(read.log[3].lost);  // tracked again from frame 3's views
+}
+
+TEST(TrackCommandTest, FailingRunKeepsThePartialResult) {
+  const fs::path dir = testing::MakeTempDir();
+  // The mask of frame 2 is not a PNG any more: reading it fails part-way through the run.
+  const fs::path capture = testing::CopyTestCapture(Capture2(), dir, "capture");
+  const Capture opened = Capture::Open(capture);
+  WriteFileAtomically(opened.FramePath(opened.manifest().ground_truth_masks, 1, 2),
+                      [](std::ostream& out) { out << "not a png"; });
+  TrackCommandOptions options = FastOptions(capture, dir / "result");
   options.frames = "5";
-  EXPECT_THROW(RunTrackImpl(options), InvalidInputError);
+  EXPECT_ANY_THROW(RunTrackImpl(options));
   const TrackingResult partial = ReadTrackingResult(dir / "result");
   EXPECT_FALSE(partial.info.complete);
   EXPECT_EQ(partial.frames, (std::vector<int>{0, 1}));

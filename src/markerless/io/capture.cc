@@ -303,9 +303,13 @@ void CheckJointsWritable(const fs::path& path, const GroundTruthJoints& joints) 
     MARKERLESS_CHECK(joints.positions[f].size() == joints.joint_names.size(),
                      "{}: frame {} has {} joints, {} names", name, f, joints.positions[f].size(),
                      joints.joint_names.size());
-    for (std::size_t j = 0; j < joints.positions[f].size(); ++j)
-      MARKERLESS_CHECK(joints.positions[f][j].allFinite(), "{}: frame {} joint {} is not finite",
+    for (std::size_t j = 0; j < joints.positions[f].size(); ++j) {
+      const Eigen::Vector3d& p = joints.positions[f][j];
+      MARKERLESS_CHECK(p.allFinite() || p.array().isNaN().all(),
+                       "{}: frame {} joint {} is not finite (a missing joint is NaN in all three "
+                       "coordinates)",
                        name, f, joints.joint_names[j]);
+    }
   }
 }
 
@@ -339,7 +343,10 @@ GroundTruthJoints ParseJointsJson(const fs::path& path, std::string text) {
     joints.positions[f].resize(frame.size());
     for (std::size_t j = 0; j < frame.size(); ++j)
       joints.positions[f][j] =
-          file.Vector3(frame[j], fmt::format("frames[{}][{}] ({})", f, j, joints.joint_names[j]));
+          frame[j].is_null()  // a missing joint (e.g. occluded markers)
+              ? Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN())
+              : file.Vector3(frame[j],
+                             fmt::format("frames[{}][{}] ({})", f, j, joints.joint_names[j]));
   }
   return joints;
 }
@@ -419,10 +426,16 @@ GroundTruthJoints ParseJointsCsv(const fs::path& path, std::string text) {
     if (frame_value != frame)
       reader.Fail(fmt::format("frame column: expected {}, found '{}'", frame, fields[0]));
     std::vector<Eigen::Vector3d>& row = joints.positions.emplace_back(joints.joint_names.size());
-    for (std::size_t j = 0; j < joints.joint_names.size(); ++j)
+    for (std::size_t j = 0; j < joints.joint_names.size(); ++j) {
+      const std::size_t column = 1 + 3 * j;
+      if (fields[column].empty() && fields[column + 1].empty() && fields[column + 2].empty()) {
+        row[j] = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());  // missing
+        continue;
+      }
       for (int a = 0; a < 3; ++a)
-        row[j][a] = reader.ParseNumber(fields[1 + 3 * j + a],
+        row[j][a] = reader.ParseNumber(fields[column + a],
                                        fmt::format("{}_{}", joints.joint_names[j], axes[a]));
+    }
   }
   if (!have_header) throw ParseError(path.string(), 0, "no header line 'frame,<joint>_x,...'");
   if (joints.positions.empty())
@@ -565,7 +578,8 @@ void WriteGroundTruthJoints(const fs::path& path, const GroundTruthJoints& joint
     Json frames = Json::array();
     for (const auto& frame : joints.positions) {
       Json row = Json::array();
-      for (const Eigen::Vector3d& p : frame) row.push_back({p.x(), p.y(), p.z()});
+      for (const Eigen::Vector3d& p : frame)
+        row.push_back(p.allFinite() ? Json({p.x(), p.y(), p.z()}) : Json(nullptr));
       frames.push_back(std::move(row));
     }
     // One frame per line keeps the file readable without the size of a fully indented dump.
@@ -591,7 +605,7 @@ void WriteGroundTruthJoints(const fs::path& path, const GroundTruthJoints& joint
       line = fmt::format("{}", f);
       // fmt's "{}" for double is the shortest text that parses back to the same value.
       for (const Eigen::Vector3d& p : joints.positions[f])
-        line += fmt::format(",{},{},{}", p.x(), p.y(), p.z());
+        line += p.allFinite() ? fmt::format(",{},{},{}", p.x(), p.y(), p.z()) : std::string(",,,");
       out << line << '\n';
     }
   });

@@ -86,6 +86,9 @@ CaptureManifest ReadCaptureManifest(const std::filesystem::path& path);
 //   JSON: {"joint_names": [...], "frame_rate_hz": r, "frames": [[[x, y, z], ...], ...]}
 //   CSV:  optional comment lines "# frame_rate_hz=60" (others ignored), then the header
 //         "frame,<joint>_x,<joint>_y,<joint>_z,..." and one row per frame, frames 0, 1, 2, ...
+// A joint that was not measured in a frame (occluded markers, a dropped frame) is `null` in JSON
+// and three empty fields in CSV, and NaN in all three coordinates in memory; evaluation excludes
+// such frames (eval/evaluation.h), the tracker cannot start from one.
 // Numbers are written with the shortest representation that reads back exactly.
 struct GroundTruthJoints {
   std::vector<std::string> joint_names;  // HumanEva names (body/joint_map.h EvalJointName)
@@ -95,7 +98,7 @@ struct GroundTruthJoints {
 };
 // The format follows the extension (.json or .csv; others: InvalidInputError). InvalidInputError
 // for empty / duplicate / comma-containing names, a rate <= 0, a frame with the wrong number of
-// joints or a non-finite coordinate. Atomic.
+// joints or a coordinate that is infinite, or NaN without the other two (missing = all NaN). Atomic.
 void WriteGroundTruthJoints(const std::filesystem::path& path, const GroundTruthJoints& joints);
 // ParseError naming the file (and line for CSV) and the offending value.
 GroundTruthJoints ReadGroundTruthJoints(const std::filesystem::path& path);

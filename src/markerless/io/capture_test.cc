@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -316,6 +317,24 @@ TEST_P(JointsRoundTrip, ExactThroughFiles) {
   const fs::path again = path.parent_path() / ("again" + GetParam());
   WriteGroundTruthJoints(again, read);
   EXPECT_EQ(ReadFileToString(again), ReadFileToString(path));
+}
+
+TEST_P(JointsRoundTrip, MissingJointsReadBackAsNaN) {
+  const fs::path path = testing::MakeTempDir() / ("joints" + GetParam());
+  GroundTruthJoints written = SampleJoints(4, 3);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  written.positions[1][2] = Eigen::Vector3d::Constant(nan);  // joint 2 missing in frame 1
+  WriteGroundTruthJoints(path, written);
+  const std::string text = ReadFileToString(path);
+  EXPECT_NE(text.find(GetParam() == ".json" ? "null" : ",,,"), std::string::npos) << text;
+  const GroundTruthJoints read = ReadGroundTruthJoints(path);
+  ASSERT_EQ(read.NumFrames(), 4);
+  EXPECT_TRUE(read.positions[1][2].array().isNaN().all());
+  EXPECT_EQ(read.positions[1][1], written.positions[1][1]);
+  EXPECT_EQ(read.positions[2][2], written.positions[2][2]);
+  // One NaN coordinate alone is not "missing": rejected.
+  written.positions[1][2] = {0.5, nan, 1.0};
+  EXPECT_THROW(WriteGroundTruthJoints(path, written), InvalidInputError);
 }
 
 INSTANTIATE_TEST_SUITE_P(Formats, JointsRoundTrip, ::testing::Values(".json", ".csv"),

@@ -179,6 +179,7 @@ struct AnnealedParticleFilter::Impl {
   std::vector<Eigen::Quaterniond> quaternions;
   std::vector<Eigen::VectorXd> estimates;  // last two frame estimates, oldest first
   std::vector<double> history;             // energies of recent non-lost frames, oldest first
+  int consecutive_lost = 0;                // lost frames in a row (history restarts at kHistory)
 };
 
 void AnnealedParticleFilter::Impl::Anneal(const FrameObservations& obs, int frame,
@@ -426,6 +427,7 @@ void AnnealedParticleFilter::Initialise(const Eigen::VectorXd& state) {
   for (int i = 0; i < s.options.particles; ++i) s.particles.row(i) = wrapped.transpose();
   s.estimates.clear();
   s.history.clear();
+  s.consecutive_lost = 0;
   s.initialised = true;
 }
 
@@ -468,7 +470,14 @@ FrameEstimate AnnealedParticleFilter::Track(const FrameObservations& observation
   if (estimate.lost) {
     spdlog::warn("frame {}: tracking lost? energy {:.4f} far above its running level", frame_index,
                  estimate.energy);
+    // A level that persists is the new normal (e.g. the person turned to a view where the
+    // silhouettes match less well): after kHistory lost frames in a row the history restarts.
+    if (++s.consecutive_lost >= kHistory) {
+      s.history.clear();
+      s.consecutive_lost = 0;
+    }
   } else {
+    s.consecutive_lost = 0;
     if (static_cast<int>(s.history.size()) == kHistory) s.history.erase(s.history.begin());
     s.history.push_back(estimate.energy);
   }

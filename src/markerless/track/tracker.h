@@ -31,7 +31,8 @@
 // Lost tracking: a frame is `lost` when its estimate's energy E > 2 median and E > median + 0.1,
 // median = the running median of the last (up to) 15 energies of frames not flagged lost; at
 // least 5 such frames are needed before anything is flagged. Lost frames do not enter the
-// history, so the flag persists until the energy returns to its running level.
+// history, so the flag persists until the energy returns to its running level, or for at most 15
+// frames in a row: then the history restarts and the new level becomes the running level.
 #pragma once
 
 #include <Eigen/Core>
@@ -98,8 +99,7 @@ struct FrameEstimate {
   std::vector<LayerStats> layers;
   int evaluations = 0;          // likelihood evaluations spent on this frame (N M + 1)
   double seconds = 0;           // wall time of the frame
-  double skin_seconds = 0, render_seconds = 0;  // per-stage split of the energy: not measured (0)
-  // Added: wall-time split of the frame [s] (sums to about `seconds`).
+  // Wall-time split of the frame [s] (sums to about `seconds`).
   double sample_seconds = 0;     // temporal model + perturbation (parallel)
   double energy_seconds = 0;     // particle energies (parallel)
   double weight_seconds = 0;     // lambda solve, weights, statistics, resampling (serial)

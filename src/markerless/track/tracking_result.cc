@@ -502,10 +502,10 @@ void WriteTrackingResult(const fs::path& dir, const TrackingResult& result) {
   // folder written may be a staging sibling "RESULT.partial" of RESULT: same depth, same path.
   std::string capture_text = info.capture.string();
   if (info.capture.is_absolute()) {
-    std::error_code error;
-    const std::filesystem::path relative =
-        std::filesystem::relative(info.capture, std::filesystem::absolute(dir), error);
-    if (!error && !relative.empty()) capture_text = relative.string();
+    // Lexical (no symlink resolution), as the reader joins it back lexically.
+    const std::filesystem::path relative = info.capture.lexically_normal().lexically_relative(
+        std::filesystem::absolute(dir).lexically_normal());
+    if (!relative.empty()) capture_text = relative.string();
   }
   root["capture"] = capture_text;
   root["first_frame"] = info.first_frame;
