@@ -5,7 +5,6 @@
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
-#include <cstdlib>
 #include <memory>
 #include <string>
 #include <vector>
@@ -14,6 +13,7 @@
 #include "markerless/body/humanoid.h"
 #include "markerless/body/skinning.h"
 #include "markerless/io/makehuman.h"
+#include "markerless/util/benchmark_main.h"
 #include "markerless/util/data_path.h"
 #include "markerless/util/random.h"
 
@@ -106,12 +106,5 @@ void RegisterAll() {
 }  // namespace markerless
 
 int main(int argc, char** argv) {
-#ifdef MARKERLESS_DEFAULT_DATA_DIR
-  setenv("MARKERLESS_DEFAULT_DATA_DIR", MARKERLESS_DEFAULT_DATA_DIR, /*overwrite=*/0);
-#endif
-  benchmark::Initialize(&argc, argv);
-  markerless::RegisterAll();
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+  return markerless::testing::RunBenchmarks(argc, argv, markerless::RegisterAll);
 }

@@ -2,6 +2,7 @@
 markerless_add_library(io
   SOURCES
     text_reader.cc
+    json_reader.cc
     asf_amc.cc
     bvh.cc
     motion_io.cc
@@ -27,3 +28,4 @@ markerless_add_test(io trc_test SOURCES trc_test.cc LINK markerless_io)
 markerless_add_test(io toml_reader_test SOURCES toml_reader_test.cc LINK markerless_io)
 markerless_add_test(io calibration_io_test SOURCES calibration_io_test.cc LINK markerless_io opencv::calib3d opencv::core)
 markerless_add_test(io capture_test SOURCES capture_test.cc LINK markerless_io)
+markerless_add_test(io json_reader_test SOURCES json_reader_test.cc LINK markerless_io nlohmann_json::nlohmann_json)

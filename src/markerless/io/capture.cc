@@ -15,6 +15,7 @@
 
 #include "markerless/image/image_io.h"
 #include "markerless/io/calibration_io.h"
+#include "markerless/io/json_reader.h"
 #include "markerless/io/text_reader.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
@@ -137,148 +138,19 @@ std::optional<KeyProblem> FindManifestProblem(const CaptureManifest& m) {
   return std::nullopt;
 }
 
-// --- JSON parsing with errors naming the key ---------------------------------------------------
+// --- JSON parsing with errors naming the key (json_reader.h) -----------------------------------
 
-std::size_t LineOfOffset(std::string_view text, std::size_t offset) {
-  offset = std::min(offset, text.size());
-  return 1 + static_cast<std::size_t>(std::count(text.begin(), text.begin() + offset, '\n'));
+FrameSequence ReadSequence(const JsonReader& file, const Json& value, const std::string& key) {
+  file.Object(value, key);
+  file.CheckKeys(value, key + ".", {"kind", "pattern", "frame_count"});
+  FrameSequence sequence;
+  sequence.kind = file.String(file.Required(value, key + ".", "kind"), key + ".kind");
+  sequence.pattern = file.String(file.Required(value, key + ".", "pattern"), key + ".pattern");
+  sequence.frame_count =
+      file.Integer(file.Required(value, key + ".", "frame_count"), key + ".frame_count");
+  if (sequence.pattern.empty()) file.Fail(key + ".pattern", "is empty");
+  return sequence;
 }
-
-// Position of the object key `key` directly inside the value that starts at or after `start`
-// (the first '{' found there), skipping strings and nested values; npos when absent.
-std::size_t FindDirectKey(std::string_view text, std::string_view key, std::size_t start) {
-  int depth = 0;
-  for (std::size_t i = start; i < text.size(); ++i) {
-    const char c = text[i];
-    if (c == '"') {
-      const std::size_t begin = i++;
-      while (i < text.size() && text[i] != '"') i += text[i] == '\\' ? 2 : 1;
-      if (i >= text.size()) return std::string_view::npos;
-      if (depth == 1 && text.substr(begin + 1, i - begin - 1) == key) {
-        const std::size_t colon = text.find_first_not_of(" \t\r\n", i + 1);
-        if (colon != std::string_view::npos && text[colon] == ':') return begin;
-      }
-    } else if (c == '{' || c == '[') {
-      ++depth;
-    } else if (c == '}' || c == ']') {
-      if (--depth <= 0) return std::string_view::npos;  // left the object
-    }
-  }
-  return std::string_view::npos;
-}
-
-// Line where a key such as "frames.frame_count" or "cameras[2]" is written (the line of its
-// last object key); 0 when it is not found.
-std::size_t FindKeyLine(std::string_view text, std::string_view dotted_key) {
-  std::size_t position = 0;
-  while (true) {
-    const std::size_t dot = dotted_key.find('.');
-    std::string_view part = dotted_key.substr(0, dot);
-    part = part.substr(0, part.find('['));
-    const std::size_t found = FindDirectKey(text, part, position);
-    if (found == std::string_view::npos) return 0;
-    position = found;
-    if (dot == std::string_view::npos) break;
-    dotted_key.remove_prefix(dot + 1);
-    // The key's value; a child key is only looked for when that value is an object.
-    const std::size_t colon = text.find(':', position + part.size() + 2);
-    const std::size_t value = text.find_first_not_of(" \t\r\n", colon + 1);
-    if (value == std::string_view::npos || text[value] != '{') break;
-    position = value;
-  }
-  return LineOfOffset(text, position);
-}
-
-std::string Describe(const Json& value) {
-  std::string text = value.dump();
-  if (text.size() > 40) text = text.substr(0, 37) + "...";
-  return fmt::format("{} {}", value.type_name(), text);
-}
-
-class JsonFile {
- public:
-  JsonFile(const fs::path& path, std::string text) : path_(path.string()), text_(std::move(text)) {}
-
-  Json Parse() const {
-    try {
-      return Json::parse(text_);
-    } catch (const Json::parse_error& error) {
-      throw ParseError(path_, LineOfOffset(text_, error.byte == 0 ? 0 : error.byte - 1),
-                       fmt::format("malformed JSON: {}", error.what()));
-    }
-  }
-
-  [[noreturn]] void Fail(const std::string& key, const std::string& message) const {
-    throw ParseError(path_, FindKeyLine(text_, key), fmt::format("key '{}': {}", key, message));
-  }
-
-  void CheckKeys(const Json& object, const std::string& prefix,
-                 std::initializer_list<std::string_view> allowed) const {
-    for (const auto& [key, value] : object.items()) {
-      if (std::find(allowed.begin(), allowed.end(), key) == allowed.end())
-        Fail(prefix + key, fmt::format("unknown key (known: {})", fmt::join(allowed, ", ")));
-    }
-  }
-
-  const Json& Required(const Json& object, const std::string& prefix,
-                       const std::string& key) const {
-    const auto it = object.find(key);
-    if (it == object.end()) Fail(prefix + key, "is missing");
-    return *it;
-  }
-
-  const Json& Object(const Json& value, const std::string& key) const {
-    if (!value.is_object()) Fail(key, fmt::format("expected an object, got {}", Describe(value)));
-    return value;
-  }
-  std::string String(const Json& value, const std::string& key) const {
-    if (!value.is_string()) Fail(key, fmt::format("expected a string, got {}", Describe(value)));
-    return value.get<std::string>();
-  }
-  double Number(const Json& value, const std::string& key) const {
-    if (!value.is_number()) Fail(key, fmt::format("expected a number, got {}", Describe(value)));
-    const double number = value.get<double>();
-    if (!std::isfinite(number)) Fail(key, fmt::format("{} is not finite", number));
-    return number;
-  }
-  int Integer(const Json& value, const std::string& key) const {
-    if (!value.is_number_integer())
-      Fail(key, fmt::format("expected an integer, got {}", Describe(value)));
-    if (value.is_number_unsigned() ? value.get<std::uint64_t>() > std::numeric_limits<int>::max()
-                                   : (value.get<std::int64_t>() > std::numeric_limits<int>::max() ||
-                                      value.get<std::int64_t>() < std::numeric_limits<int>::min()))
-      Fail(key, fmt::format("{} is out of range", value.dump()));
-    return value.get<int>();
-  }
-  const Json& Array(const Json& value, const std::string& key) const {
-    if (!value.is_array()) Fail(key, fmt::format("expected an array, got {}", Describe(value)));
-    return value;
-  }
-  Eigen::Vector3d Vector3(const Json& value, const std::string& key) const {
-    if (!value.is_array() || value.size() != 3)
-      Fail(key, fmt::format("expected [x, y, z], got {}", Describe(value)));
-    Eigen::Vector3d v;
-    for (int i = 0; i < 3; ++i) v[i] = Number(value[i], fmt::format("{}[{}]", key, i));
-    return v;
-  }
-
-  FrameSequence Sequence(const Json& value, const std::string& key) const {
-    Object(value, key);
-    CheckKeys(value, key + ".", {"kind", "pattern", "frame_count"});
-    FrameSequence sequence;
-    sequence.kind = String(Required(value, key + ".", "kind"), key + ".kind");
-    sequence.pattern = String(Required(value, key + ".", "pattern"), key + ".pattern");
-    sequence.frame_count = Integer(Required(value, key + ".", "frame_count"), key + ".frame_count");
-    if (sequence.pattern.empty()) Fail(key + ".pattern", "is empty");
-    return sequence;
-  }
-
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
-  std::string text_;
-};
 
 Json SequenceJson(const FrameSequence& sequence) {
   return Json{{"kind", sequence.kind},
@@ -314,7 +186,7 @@ void CheckJointsWritable(const fs::path& path, const GroundTruthJoints& joints) 
 }
 
 GroundTruthJoints ParseJointsJson(const fs::path& path, std::string text) {
-  const JsonFile file(path, std::move(text));
+  const JsonReader file(path, std::move(text));
   const Json root = file.Parse();
   file.Object(root, "(top level)");
   file.CheckKeys(root, "", {"joint_names", "frame_rate_hz", "frames"});
@@ -514,7 +386,7 @@ void WriteCaptureManifest(const fs::path& path, const CaptureManifest& manifest)
 }
 
 CaptureManifest ReadCaptureManifest(const fs::path& path) {
-  const JsonFile file(path, ReadFileToString(path));
+  const JsonReader file(path, ReadFileToString(path));
   const Json root = file.Parse();
   file.Object(root, "(top level)");
   file.CheckKeys(
@@ -538,13 +410,14 @@ CaptureManifest ReadCaptureManifest(const fs::path& path) {
   const Json& cameras = file.Array(file.Required(root, "", "cameras"), "cameras");
   for (std::size_t i = 0; i < cameras.size(); ++i)
     m.cameras.push_back(file.String(cameras[i], fmt::format("cameras[{}]", i)));
-  m.frames = file.Sequence(file.Required(root, "", "frames"), "frames");
-  if (root.contains("background")) m.background = file.Sequence(root["background"], "background");
+  m.frames = ReadSequence(file, file.Required(root, "", "frames"), "frames");
+  if (root.contains("background"))
+    m.background = ReadSequence(file, root["background"], "background");
   if (root.contains("background_periods"))
     m.background_periods = file.Integer(root["background_periods"], "background_periods");
   if (root.contains("ground_truth_masks"))
-    m.ground_truth_masks = file.Sequence(root["ground_truth_masks"], "ground_truth_masks");
-  if (root.contains("masks")) m.masks = file.Sequence(root["masks"], "masks");
+    m.ground_truth_masks = ReadSequence(file, root["ground_truth_masks"], "ground_truth_masks");
+  if (root.contains("masks")) m.masks = ReadSequence(file, root["masks"], "masks");
   if (root.contains("ground_truth")) {
     const Json& truth = file.Object(root["ground_truth"], "ground_truth");
     file.CheckKeys(truth, "ground_truth.", {"motion", "joints"});

@@ -13,7 +13,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <map>
 #include <memory>
 #include <numbers>
@@ -26,6 +25,7 @@
 #include "markerless/body/skinning.h"
 #include "markerless/io/makehuman.h"
 #include "markerless/render/silhouette.h"
+#include "markerless/util/benchmark_main.h"
 #include "markerless/util/data_path.h"
 #include "markerless/util/random.h"
 
@@ -194,12 +194,5 @@ void RegisterAll() {
 }  // namespace markerless
 
 int main(int argc, char** argv) {
-#ifdef MARKERLESS_DEFAULT_DATA_DIR
-  setenv("MARKERLESS_DEFAULT_DATA_DIR", MARKERLESS_DEFAULT_DATA_DIR, /*overwrite=*/0);
-#endif
-  benchmark::Initialize(&argc, argv);
-  markerless::RegisterAll();
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+  return markerless::testing::RunBenchmarks(argc, argv, markerless::RegisterAll);
 }

@@ -8,7 +8,6 @@
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
-#include <cstdlib>
 #include <memory>
 #include <string>
 #include <vector>
@@ -19,6 +18,7 @@
 #include "markerless/io/asf_amc.h"
 #include "markerless/io/body_source.h"
 #include "markerless/track/energy.h"
+#include "markerless/util/benchmark_main.h"
 #include "markerless/util/data_path.h"
 #include "markerless/util/random.h"
 
@@ -183,12 +183,5 @@ void RegisterAll() {
 }  // namespace markerless
 
 int main(int argc, char** argv) {
-#ifdef MARKERLESS_DEFAULT_DATA_DIR
-  setenv("MARKERLESS_DEFAULT_DATA_DIR", MARKERLESS_DEFAULT_DATA_DIR, /*overwrite=*/0);
-#endif
-  benchmark::Initialize(&argc, argv);
-  markerless::RegisterAll();
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+  return markerless::testing::RunBenchmarks(argc, argv, markerless::RegisterAll);
 }

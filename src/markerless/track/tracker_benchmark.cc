@@ -14,7 +14,6 @@
 
 #include <cstdio>
 #include <ctime>
-#include <cstdlib>
 #include <memory>
 #include <string>
 #include <vector>
@@ -30,6 +29,7 @@
 #include "markerless/io/body_source.h"
 #include "markerless/render/silhouette.h"
 #include "markerless/track/tracker.h"
+#include "markerless/util/benchmark_main.h"
 #include "markerless/util/data_path.h"
 #include "markerless/util/random.h"
 #include "markerless/util/timer.h"
@@ -203,12 +203,5 @@ void RegisterAll() {
 }  // namespace markerless
 
 int main(int argc, char** argv) {
-#ifdef MARKERLESS_DEFAULT_DATA_DIR
-  setenv("MARKERLESS_DEFAULT_DATA_DIR", MARKERLESS_DEFAULT_DATA_DIR, /*overwrite=*/0);
-#endif
-  benchmark::Initialize(&argc, argv);
-  markerless::RegisterAll();
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
+  return markerless::testing::RunBenchmarks(argc, argv, markerless::RegisterAll);
 }

@@ -6,15 +6,14 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <limits>
 #include <ostream>
-#include <set>
 #include <string_view>
 
 #include "markerless/body/joint_map.h"
 #include "markerless/body/kinematics.h"
 #include "markerless/io/body_file.h"
 #include "markerless/io/bvh.h"
+#include "markerless/io/json_reader.h"
 #include "markerless/io/motion_io.h"
 #include "markerless/io/text_reader.h"
 #include "markerless/util/error.h"
@@ -46,96 +45,21 @@ std::vector<std::string_view> SplitCsv(std::string_view line) {
   return fields;
 }
 
-// 1-based line of byte `offset` in text.
-std::size_t LineOfOffset(std::string_view text, std::size_t offset) {
-  offset = std::min(offset, text.size());
-  return 1 + static_cast<std::size_t>(std::count(text.begin(), text.begin() + offset, '\n'));
-}
-
-// result.json with messages "path:line: key 'k': ...".
-class ResultJson {
- public:
-  ResultJson(const fs::path& path, std::string text) : path_(path.string()), text_(std::move(text)) {}
-
-  Json Parse() const {
-    try {
-      return Json::parse(text_);
-    } catch (const Json::parse_error& error) {
-      throw ParseError(path_, LineOfOffset(text_, error.byte == 0 ? 0 : error.byte - 1),
-                       fmt::format("malformed JSON: {}", error.what()));
-    }
-  }
-
-  // The line of the first occurrence of "key": (0 when absent).
-  std::size_t KeyLine(const std::string& key) const {
-    const std::string quoted = "\"" + key + "\"";
-    std::size_t at = 0;
-    while ((at = text_.find(quoted, at)) != std::string::npos) {
-      const std::size_t next = text_.find_first_not_of(" \t\r\n", at + quoted.size());
-      if (next != std::string::npos && text_[next] == ':') return LineOfOffset(text_, at);
-      at += quoted.size();
-    }
-    return 0;
-  }
-
-  [[noreturn]] void Fail(const std::string& key, const std::string& message) const {
-    // "provenance.x": the line of "x" if found, else of "provenance".
-    std::size_t line = KeyLine(key.substr(key.rfind('.') + 1));
-    if (line == 0) line = KeyLine(key.substr(0, key.find('.')));
-    throw ParseError(path_, line, fmt::format("key '{}': {}", key, message));
-  }
-
-  const Json& Required(const Json& object, const std::string& key) const {
-    const auto it = object.find(key);
-    if (it == object.end()) Fail(key, "is missing");
-    return *it;
-  }
-  static std::string Describe(const Json& value) {
-    std::string text = value.dump();
-    if (text.size() > 40) text = text.substr(0, 37) + "...";
-    return fmt::format("{} {}", value.type_name(), text);
-  }
-  std::string String(const Json& value, const std::string& key) const {
-    if (!value.is_string()) Fail(key, fmt::format("expected a string, got {}", Describe(value)));
-    return value.get<std::string>();
-  }
-  bool Bool(const Json& value, const std::string& key) const {
-    if (!value.is_boolean()) Fail(key, fmt::format("expected true or false, got {}", Describe(value)));
-    return value.get<bool>();
-  }
-  double Number(const Json& value, const std::string& key) const {
-    if (!value.is_number()) Fail(key, fmt::format("expected a number, got {}", Describe(value)));
-    const double number = value.get<double>();
-    if (!std::isfinite(number)) Fail(key, fmt::format("{} is not finite", number));
-    return number;
-  }
-  int Integer(const Json& value, const std::string& key) const {
-    if (!value.is_number_integer())
-      Fail(key, fmt::format("expected an integer, got {}", Describe(value)));
-    if (value.is_number_unsigned() ? value.get<std::uint64_t>() > std::numeric_limits<int>::max()
-                                   : (value.get<std::int64_t>() > std::numeric_limits<int>::max() ||
-                                      value.get<std::int64_t>() < std::numeric_limits<int>::min()))
-      Fail(key, fmt::format("{} is out of range", value.dump()));
-    return value.get<int>();
-  }
-  // A file name relative to the result folder: no absolute path, no "..".
-  std::string FileName(const Json& value, const std::string& key, bool may_be_empty) const {
-    std::string name = String(value, key);
-    if (name.empty()) {
-      if (!may_be_empty) Fail(key, "is empty");
-      return name;
-    }
-    const fs::path path(name);
-    if (path.is_absolute()) Fail(key, fmt::format("'{}' must be relative to the result folder", name));
-    for (const fs::path& part : path)
-      if (part == "..") Fail(key, fmt::format("'{}' must not leave the result folder", name));
+// A file name relative to the result folder: no absolute path, no "..".
+std::string FileName(const JsonReader& file, const Json& value, const std::string& key,
+                     bool may_be_empty) {
+  std::string name = file.String(value, key);
+  if (name.empty()) {
+    if (!may_be_empty) file.Fail(key, "is empty");
     return name;
   }
-
- private:
-  std::string path_;
-  std::string text_;
-};
+  const fs::path path(name);
+  if (path.is_absolute())
+    file.Fail(key, fmt::format("'{}' must be relative to the result folder", name));
+  for (const fs::path& part : path)
+    if (part == "..") file.Fail(key, fmt::format("'{}' must not leave the result folder", name));
+  return name;
+}
 
 // A finite double from a CSV field, else ParseError naming the column and the text.
 double CsvNumber(const TextReader& reader, std::string_view field, std::string_view column) {
@@ -334,54 +258,50 @@ TrackingResultInfo ReadTrackingResultInfo(const fs::path& result_dir) {
   if (!fs::exists(path))
     MARKERLESS_THROW(IoError, "{} is not a tracking result: {} is missing", result_dir.string(),
                      path.string());
-  const ResultJson file(path, ReadFileToString(path));
+  const JsonReader file(path, ReadFileToString(path));
   const Json root = file.Parse();
-  if (!root.is_object()) file.Fail("(top level)", "expected an object");
-  static const std::set<std::string> kKnown = {
-      "format", "format_version", "complete", "capture", "first_frame", "frame_count",
-      "frame_rate_hz", "body", "state", "joints", "joints_csv", "motion_bvh", "motion_asf",
-      "motion_amc", "log", "options", "provenance"};
-  for (const auto& [key, value] : root.items())
-    if (!kKnown.contains(key)) file.Fail(key, "unknown key");
-  const std::string format = file.String(file.Required(root, "format"), "format");
+  file.Object(root, "(top level)");
+  file.CheckKeys(root, "",
+                 {"format", "format_version", "complete", "capture", "first_frame", "frame_count",
+                  "frame_rate_hz", "body", "state", "joints", "joints_csv", "motion_bvh",
+                  "motion_asf", "motion_amc", "log", "options", "provenance"});
+  const std::string format = file.String(file.Required(root, "", "format"), "format");
   if (format != kTrackingResultFormatName)
     file.Fail("format", fmt::format("'{}' is not \"{}\"", format, kTrackingResultFormatName));
-  const int version = file.Integer(file.Required(root, "format_version"), "format_version");
+  const int version = file.Integer(file.Required(root, "", "format_version"), "format_version");
   if (version < 1 || version > kTrackingResultFormatVersion)
     file.Fail("format_version", fmt::format("unsupported version {} (this build reads 1..{})",
                                             version, kTrackingResultFormatVersion));
   TrackingResultInfo info;
   info.dir = result_dir;
   info.complete = root.contains("complete") ? file.Bool(root["complete"], "complete") : true;
-  info.capture = file.String(file.Required(root, "capture"), "capture");
+  info.capture = file.String(file.Required(root, "", "capture"), "capture");
   // Written relative to the result folder (so that a report moved as a whole still points at its
   // capture); absolute paths are kept as they are.
   if (info.capture.is_relative()) info.capture = (result_dir / info.capture).lexically_normal();
-  info.first_frame = file.Integer(file.Required(root, "first_frame"), "first_frame");
+  info.first_frame = file.Integer(file.Required(root, "", "first_frame"), "first_frame");
   if (info.first_frame < 0) file.Fail("first_frame", fmt::format("{} is negative", info.first_frame));
-  info.frame_count = file.Integer(file.Required(root, "frame_count"), "frame_count");
+  info.frame_count = file.Integer(file.Required(root, "", "frame_count"), "frame_count");
   if (info.frame_count < 0) file.Fail("frame_count", fmt::format("{} is negative", info.frame_count));
-  info.frame_rate_hz = file.Number(file.Required(root, "frame_rate_hz"), "frame_rate_hz");
+  info.frame_rate_hz = file.Number(file.Required(root, "", "frame_rate_hz"), "frame_rate_hz");
   if (info.frame_rate_hz <= 0)
     file.Fail("frame_rate_hz", fmt::format("{} is not positive", info.frame_rate_hz));
-  info.body_file = file.FileName(file.Required(root, "body"), "body", false);
-  info.state_file = file.FileName(file.Required(root, "state"), "state", false);
-  info.joints_file = file.FileName(file.Required(root, "joints"), "joints", false);
+  info.body_file = FileName(file, file.Required(root, "", "body"), "body", false);
+  info.state_file = FileName(file, file.Required(root, "", "state"), "state", false);
+  info.joints_file = FileName(file, file.Required(root, "", "joints"), "joints", false);
   info.joints_csv_file =
-      root.contains("joints_csv") ? file.FileName(root["joints_csv"], "joints_csv", true) : "";
-  info.motion_bvh = file.FileName(file.Required(root, "motion_bvh"), "motion_bvh", true);
-  info.motion_asf = file.FileName(file.Required(root, "motion_asf"), "motion_asf", true);
-  info.motion_amc = file.FileName(file.Required(root, "motion_amc"), "motion_amc", true);
+      root.contains("joints_csv") ? FileName(file, root["joints_csv"], "joints_csv", true) : "";
+  info.motion_bvh = FileName(file, file.Required(root, "", "motion_bvh"), "motion_bvh", true);
+  info.motion_asf = FileName(file, file.Required(root, "", "motion_asf"), "motion_asf", true);
+  info.motion_amc = FileName(file, file.Required(root, "", "motion_amc"), "motion_amc", true);
   if (info.motion_asf.empty() != info.motion_amc.empty())
     file.Fail("motion_amc", "motion_asf and motion_amc must both be given or both be \"\"");
-  info.log_file = file.FileName(file.Required(root, "log"), "log", true);
+  info.log_file = FileName(file, file.Required(root, "", "log"), "log", true);
   if (root.contains("options")) {
-    if (!root["options"].is_object()) file.Fail("options", "expected an object");
-    info.options_json = root["options"].dump();
+    info.options_json = file.Object(root["options"], "options").dump();
   }
   if (root.contains("provenance")) {
-    const Json& provenance = root["provenance"];
-    if (!provenance.is_object()) file.Fail("provenance", "expected an object");
+    const Json& provenance = file.Object(root["provenance"], "provenance");
     for (const auto& [key, value] : provenance.items())
       info.provenance[key] = file.String(value, "provenance." + key);
   }
