@@ -223,24 +223,6 @@ GroundTruthJoints ParseJointsJson(const fs::path& path, std::string text) {
   return joints;
 }
 
-std::string_view Trim(std::string_view text) {
-  const std::size_t first = text.find_first_not_of(" \t");
-  if (first == std::string_view::npos) return {};
-  const std::size_t last = text.find_last_not_of(" \t");
-  return text.substr(first, last - first + 1);
-}
-
-std::vector<std::string_view> SplitCsv(std::string_view line) {
-  std::vector<std::string_view> fields;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = line.find(',', start);
-    fields.push_back(Trim(line.substr(start, comma - start)));
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
-  }
-  return fields;
-}
 
 GroundTruthJoints ParseJointsCsv(const fs::path& path, std::string text) {
   TextReader reader(std::move(text), path.string());
@@ -249,21 +231,21 @@ GroundTruthJoints ParseJointsCsv(const fs::path& path, std::string text) {
   bool have_header = false;
   const char axes[3] = {'x', 'y', 'z'};
   while (reader.NextLine("")) {
-    const std::string_view line = Trim(reader.line());
+    const std::string_view line = TrimBlanks(reader.line());
     if (line.starts_with('#')) {
       // "# frame_rate_hz=60" (only before the header; other comments are ignored).
-      std::string_view comment = Trim(line.substr(1));
+      std::string_view comment = TrimBlanks(line.substr(1));
       if (!have_header && comment.starts_with(kRateKey)) {
-        comment = Trim(comment.substr(kRateKey.size()));
+        comment = TrimBlanks(comment.substr(kRateKey.size()));
         if (!comment.starts_with('=') && !comment.starts_with(':'))
           reader.Fail("expected '# frame_rate_hz=<rate>'");
-        joints.frame_rate_hz = reader.ParseNumber(Trim(comment.substr(1)), "frame_rate_hz");
+        joints.frame_rate_hz = reader.ParseNumber(TrimBlanks(comment.substr(1)), "frame_rate_hz");
         if (joints.frame_rate_hz <= 0)
           reader.Fail(fmt::format("frame_rate_hz {} is not positive", joints.frame_rate_hz));
       }
       continue;
     }
-    const std::vector<std::string_view> fields = SplitCsv(line);
+    const std::vector<std::string_view> fields = SplitCsvLine(line);
     if (!have_header) {
       if (fields[0] != "frame")
         reader.Fail(fmt::format("header must start with 'frame', found '{}'", fields[0]));

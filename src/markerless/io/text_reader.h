@@ -51,4 +51,10 @@ class TextReader {
   std::vector<std::string> tokens_;
 };
 
+// `text` without leading and trailing spaces, tabs and carriage returns.
+std::string_view TrimBlanks(std::string_view text);
+// The fields of one CSV line split at every comma (no quoting), each trimmed by TrimBlanks; an
+// empty line is one empty field.
+std::vector<std::string_view> SplitCsvLine(std::string_view line);
+
 }  // namespace markerless

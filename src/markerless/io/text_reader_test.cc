@@ -41,3 +41,17 @@ TEST(TextReader, BadNumbersNameFileLineAndToken) {
 
 }  // namespace
 }  // namespace markerless
+
+namespace markerless {
+namespace {
+
+TEST(CsvLine, SplitsAtCommasAndTrimsBlanks) {
+  EXPECT_EQ(SplitCsvLine(" a , b,,c\r"), (std::vector<std::string_view>{"a", "b", "", "c"}));
+  EXPECT_EQ(SplitCsvLine(""), (std::vector<std::string_view>{""}));
+  EXPECT_EQ(SplitCsvLine("x,"), (std::vector<std::string_view>{"x", ""}));
+  EXPECT_EQ(TrimBlanks(" \t z \r"), "z");
+  EXPECT_EQ(TrimBlanks("  "), "");
+}
+
+}  // namespace
+}  // namespace markerless

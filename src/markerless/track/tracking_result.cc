@@ -26,24 +26,6 @@ using Json = nlohmann::json;
 
 namespace {
 
-std::string_view Trim(std::string_view text) {
-  const std::size_t first = text.find_first_not_of(" \t\r");
-  if (first == std::string_view::npos) return {};
-  const std::size_t last = text.find_last_not_of(" \t\r");
-  return text.substr(first, last - first + 1);
-}
-
-std::vector<std::string_view> SplitCsv(std::string_view line) {
-  std::vector<std::string_view> fields;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = line.find(',', start);
-    fields.push_back(Trim(line.substr(start, comma == std::string_view::npos ? comma : comma - start)));
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
-  }
-  return fields;
-}
 
 // A file name relative to the result folder: no absolute path, no "..".
 std::string FileName(const JsonReader& file, const Json& value, const std::string& key,
@@ -144,7 +126,7 @@ void ReadStateCsv(const fs::path& path, const DofLayout& layout, std::vector<int
   states->clear();
   bool have_header = false;
   while (reader.NextLine("#")) {
-    const std::vector<std::string_view> fields = SplitCsv(reader.line());
+    const std::vector<std::string_view> fields = SplitCsvLine(reader.line());
     if (!have_header) {
       if (fields.size() != static_cast<std::size_t>(layout.Size()) + 1)
         reader.Fail(fmt::format("header has {} columns; expected frame + the body's {} DOFs",
@@ -204,7 +186,7 @@ std::vector<TrackingLogRow> ReadTrackingLog(const fs::path& path) {
   std::vector<std::string> header;
   std::size_t layers = 0;
   while (reader.NextLine("#")) {
-    const std::vector<std::string_view> fields = SplitCsv(reader.line());
+    const std::vector<std::string_view> fields = SplitCsvLine(reader.line());
     if (header.empty()) {
       if (fields.size() < kFixed.size() || (fields.size() - kFixed.size()) % 2 != 0)
         reader.Fail(fmt::format("header has {} columns; expected {} plus ess and lambda per layer",
