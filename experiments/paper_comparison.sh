@@ -4,7 +4,7 @@
 # shared CMU walks 07_05, 16_24 and 16_25 (segmented by our background model), evaluated against
 # the ground truth. Writes the experiment folder (default ./paper_experiment; resumable: finished
 # runs are reused) and copies its table, per-run CSV and one overlay contact sheet into
-# docs/results/. Takes about 25 minutes on 2 cores.
+# docs/results/. Takes about 17 minutes on 2 cores.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 out="${1:-$root/paper_experiment}"

@@ -120,6 +120,7 @@ void CheckOptions(const ExperimentOptions& options) {
   }
   std::string why;
   MARKERLESS_CHECK(options.annealing.Check(&why), "experiment: {}", why);
+  MARKERLESS_CHECK(options.sigma.Check(&why), "experiment: {}", why);
   MARKERLESS_CHECK(options.energy.Check(&why), "experiment: {}", why);
   MARKERLESS_CHECK(options.observation.Check(&why), "experiment: {}", why);
 }
@@ -135,9 +136,10 @@ std::string CaptureSettings(const ExperimentMotion& motion, const ExperimentOpti
 std::string RunSettings(const std::string& capture_settings, const ExperimentOptions& options) {
   const AnnealingOptions& a = options.annealing;
   return fmt::format(
-      "{}; N={}; M={}; alpha={}; temporal={}; resolution={}; contour_weight={}; truncation={}; "
-      "max_frames={}",
+      "{}; N={}; M={}; alpha={}; temporal={}; sigma_0={}/{}/{}; resolution={}; contour_weight={}; "
+      "truncation={}; max_frames={}",
       capture_settings, a.particles, a.layers, a.survival_rate, TemporalModelName(a.temporal),
+      options.sigma.translation, options.sigma.root_rotation, options.sigma.joint_rotation,
       options.observation.tracking_size, options.energy.contour_weight,
       options.observation.contour_truncation, options.max_frames);
 }
@@ -227,6 +229,7 @@ ExperimentRun TrackAndEvaluate(const ExperimentMotion& motion, const fs::path& c
   track.annealing = options.annealing;
   track.annealing.seed = seed;
   track.annealing.hierarchical = schedule == "hierarchical";
+  track.sigma = options.sigma;
   track.energy = options.energy;
   track.observation = options.observation;
   if (options.max_frames > 0) track.frames = std::to_string(options.max_frames);
@@ -364,14 +367,16 @@ ExperimentResult RunExperimentImpl(const ExperimentOptions& options) {
              "Synthetic captures ({} at {}, {} Hz, procedural room with sensor noise, gain flicker "
              "and floor shadows) of each CMU motion with the actor = {} bound to the subject's "
              "ASF skeleton; masks from {}; tracker: N = {} particles, M = {} layers, survival "
-             "rate {}, {} velocity, tracking at {} px (longer side), contour weight {}, initialised "
-             "from the ground truth at the first frame. Errors over the 15 HumanEva joints; mean ± "
-             "std over seeds of each run's mean; frames/s is wall time on this machine with {} "
+             "rate {}, {} velocity, P_0 stddev {} m (root translation), {} rad (root rotation), {} "
+             "rad (joints), tracking at {} px (longer side), contour weight {}, initialised from "
+             "the ground truth at the first frame. Errors over the 15 HumanEva joints; mean ± std "
+             "over seeds of each run's mean; frames/s is wall time on this machine with {} "
              "threads.\n\n",
              options.rig, options.size, options.frame_rate_hz, options.actor,
              options.masks == "segment" ? "our segmentation (markerless segment)"
                                         : "the ground-truth masks",
              a.particles, a.layers, a.survival_rate, TemporalModelName(a.temporal),
+             options.sigma.translation, options.sigma.root_rotation, options.sigma.joint_rotation,
              options.observation.tracking_size, options.energy.contour_weight,
              a.threads == 0 ? std::string("all") : std::to_string(a.threads))
       << result.table
@@ -428,6 +433,19 @@ int RunExperiment(int argc, char** argv) {
   app.add_option("--layers", options.annealing.layers, "M")->capture_default_str();
   app.add_option("--survival-rate", options.annealing.survival_rate, "alpha_m")
       ->capture_default_str();
+  std::string temporal = TemporalModelName(options.annealing.temporal);
+  app.add_option("--temporal", temporal, "Temporal model: root, zero or constant (velocity)")
+      ->check(CLI::IsMember({"root", "zero", "constant"}))
+      ->capture_default_str();
+  app.add_option("--sigma-translation", options.sigma.translation, "P_0: root translation [m]")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--sigma-root", options.sigma.root_rotation, "P_0: root rotations [rad]")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--sigma-joint", options.sigma.joint_rotation, "P_0: joint rotations [rad]")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--resolution", options.observation.tracking_size,
                  "Tracking resolution (longer side) [px]")
       ->capture_default_str();
@@ -444,6 +462,7 @@ int RunExperiment(int argc, char** argv) {
       "  markerless experiment --out paper_experiment --seeds 5");
   CLI11_PARSE(app, argc, argv);
   options.overlay = !no_overlay;
+  options.annealing.temporal = TemporalModelFromName(temporal);
   options.command_line = "markerless experiment";
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

@@ -42,7 +42,7 @@ struct ExperimentOptions {
   std::vector<ExperimentMotion> motions;    // at least one
   std::string actor = "makehuman:proxy741";  // the actor's skin (built on each motion's skeleton)
   std::vector<std::string> bodies = {"makehuman:proxy741", "cylinders"};  // tracker skins
-  std::vector<std::string> schedules = {"flat"};  // "flat" and/or "hierarchical"
+  std::vector<std::string> schedules = {"hierarchical"};  // "flat" and/or "hierarchical"
   int seeds = 5;                            // seeds first_seed .. first_seed + seeds - 1
   std::uint64_t first_seed = 1;
   int max_frames = 0;                       // track at most this many frames per motion (0: all)
@@ -52,6 +52,7 @@ struct ExperimentOptions {
   std::uint64_t capture_seed = 1;           // seed of the synthetic captures
   std::string masks = "segment";            // segment (our segmentation) | truth (ground-truth masks)
   AnnealingOptions annealing;               // particles, layers, survival rate, temporal, threads
+  InitialStddevOptions sigma;               // P_0 of the tracker
   EnergyOptions energy;
   ObservationOptions observation;           // tracking resolution
   bool overlay = true;                      // overlay contact sheet of the first run

@@ -7,7 +7,9 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <atomic>
 #include <charconv>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -320,6 +322,7 @@ TrackCommandResult RunTrackImpl(const TrackCommandOptions& options,
   MARKERLESS_CHECK(!options.capture.empty(), "no capture folder given");
   MARKERLESS_CHECK(!options.out.empty(), "no result folder given (--out)");
   if (std::string why; !options.annealing.Check(&why)) MARKERLESS_THROW(InvalidInputError, "{}", why);
+  if (std::string why; !options.sigma.Check(&why)) MARKERLESS_THROW(InvalidInputError, "{}", why);
   if (std::string why; !options.energy.Check(&why)) MARKERLESS_THROW(InvalidInputError, "{}", why);
   if (std::string why; !options.observation.Check(&why)) MARKERLESS_THROW(InvalidInputError, "{}", why);
   MARKERLESS_CHECK(options.log_every >= 0, "--log-every {} is negative", options.log_every);
@@ -348,7 +351,10 @@ TrackCommandResult RunTrackImpl(const TrackCommandOptions& options,
     MARKERLESS_THROW(InvalidInputError, "body {}: its skeleton has no evaluation joints: {}",
                      result.body, error.what());
   }
-  AnnealedParticleFilter filter(body, options.annealing, options.energy);
+  AnnealingOptions annealing = options.annealing;
+  if (annealing.initial_stddev.size() == 0)
+    annealing.initial_stddev = DefaultInitialStddev(body.layout, options.sigma);
+  AnnealedParticleFilter filter(body, annealing, options.energy);
 
   // Initial state (all but `standing`, which needs the first frame's observations).
   std::string init = options.init;
@@ -521,6 +527,36 @@ TrackCommandResult RunTrackImpl(const TrackCommandOptions& options,
   return result;
 }
 
+namespace {
+
+// The signal (SIGINT, SIGTERM) that asked `markerless track` to stop, or 0. A lock-free atomic
+// store is all the handler does (async-signal-safe).
+std::atomic<int> stop_signal{0};
+static_assert(std::atomic<int>::is_always_lock_free);
+extern "C" void RequestTrackStop(int signal) { stop_signal.store(signal); }
+
+// Installs RequestTrackStop for SIGINT and SIGTERM while alive; restores the previous handlers.
+class StopOnSignal {
+ public:
+  StopOnSignal()
+      : previous_int_(std::signal(SIGINT, RequestTrackStop)),
+        previous_term_(std::signal(SIGTERM, RequestTrackStop)) {
+    stop_signal.store(0);
+  }
+  ~StopOnSignal() {
+    std::signal(SIGINT, previous_int_);
+    std::signal(SIGTERM, previous_term_);
+  }
+  StopOnSignal(const StopOnSignal&) = delete;
+  StopOnSignal& operator=(const StopOnSignal&) = delete;
+
+ private:
+  void (*previous_int_)(int);
+  void (*previous_term_)(int);
+};
+
+}  // namespace
+
 int RunTrack(int argc, char** argv) {
   CLI::App app(
       "Track the body pose of every frame of a capture from its multi-view silhouettes with the\n"
@@ -564,12 +600,32 @@ int RunTrack(int argc, char** argv) {
   app.add_option("--survival-rate", annealing.survival_rate,
                  "Survival rate alpha of every layer (ESS = alpha N), in (0, 1]")
       ->capture_default_str();
-  std::string temporal = "zero";
-  app.add_option("--temporal", temporal, "Temporal model: zero (velocity) or constant (velocity)")
-      ->check(CLI::IsMember({"zero", "constant"}))
+  std::string temporal = "root";
+  app.add_option("--temporal", temporal,
+                 "Temporal model: root (constant velocity of the root translation, zero for the "
+                 "rest), zero (velocity: the paper's) or constant (velocity of every DOF)")
+      ->check(CLI::IsMember({"zero", "constant", "root"}))
       ->capture_default_str();
-  app.add_flag("--hierarchical", annealing.hierarchical,
-               "Partitioned annealing: root and torso first, then the limbs (same evaluations)");
+  app.add_option("--sigma-translation", options.sigma.translation,
+                 "P_0: stddev of the root translation in the first layer [m]")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--sigma-root", options.sigma.root_rotation,
+                 "P_0: stddev of the root rotations [rad]")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--sigma-joint", options.sigma.joint_rotation,
+                 "P_0: stddev of the other joints' rotations [rad] (each capped at a quarter of "
+                 "its limit range)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  std::string schedule = "hierarchical";
+  app.add_option("--schedule", schedule,
+                 "Annealing schedule: hierarchical (partitioned: root and torso in the first half "
+                 "of the layers, then the limbs) or flat (every DOF in every layer); the same "
+                 "evaluations")
+      ->check(CLI::IsMember({"hierarchical", "flat"}))
+      ->capture_default_str();
   app.add_option("--contour-weight", options.energy.contour_weight, "Weight alpha of the contour term")
       ->capture_default_str();
   app.add_option("--resolution", options.observation.tracking_size,
@@ -594,8 +650,8 @@ int RunTrack(int argc, char** argv) {
       "      --resolution 160 --frames 0:299 --seed 3 --out walk_mh --overwrite\n"
       "  markerless track real_capture --body subject.glb --init standing --out real_result");
   CLI11_PARSE(app, argc, argv);
-  annealing.temporal =
-      temporal == "constant" ? TemporalModel::kConstantVelocity : TemporalModel::kZeroVelocity;
+  annealing.temporal = TemporalModelFromName(temporal);
+  annealing.hierarchical = schedule == "hierarchical";
   options.command_line = "markerless track";
   for (int i = 1; i < argc; ++i) {
     const std::string argument = argv[i];
@@ -603,10 +659,16 @@ int RunTrack(int argc, char** argv) {
         argument.find_first_of(" \t\"'") == std::string::npos ? " " + argument : " '" + argument + "'";
   }
 
+  // Ctrl-C (or SIGTERM) stops after the frame being tracked; the frames tracked so far are
+  // written (result.json "complete": false) and the command fails naming the signal.
+  const StopOnSignal stop_on_signal;
   std::unique_ptr<ProgressBar> bar;
   const TrackCommandResult result = RunTrackImpl(options, [&](const TrackProgress& p) {
     if (!bar) bar = std::make_unique<ProgressBar>("track", p.total, !quiet);
     bar->Update(p.done, fmt::format("frame {} E={:.4f}{}", p.frame, p.energy, p.lost ? " LOST" : ""));
+    if (const int signal = stop_signal.load())
+      MARKERLESS_THROW(Error, "interrupted by signal {} after frame {} ({} of {} frames tracked)",
+                       signal, p.frame, p.done, p.total);
   });
   if (bar) bar->Finish();
   std::printf("%s\n", result.ToString().c_str());

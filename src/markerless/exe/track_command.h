@@ -32,6 +32,7 @@
 // Output: RESULT (staged in RESULT.partial, renamed at the end). When tracking fails part-way
 // (an exception after at least one frame was tracked), the frames tracked so far are written
 // with result.json "complete": false, the folder is committed, and the exception is rethrown.
+// `markerless track` turns SIGINT / SIGTERM into such a failure after the frame being tracked.
 #pragma once
 
 #include <filesystem>
@@ -60,6 +61,7 @@ struct TrackCommandOptions {
   double init_max_error_m = 0.030;    // init truth: largest accepted mean joint error [m]
   std::string frames;                 // "" all | "A:B" (inclusive) | "N" (the first N)
   AnnealingOptions annealing;         // particles, layers, survival rate, temporal, seed, threads
+  InitialStddevOptions sigma;         // P_0 when annealing.initial_stddev is empty
   EnergyOptions energy;               // contour weight
   ObservationOptions observation;     // tracking resolution
   CaptureSegmenterOptions segmenter;  // for masks segmented on the fly (threads = annealing's)

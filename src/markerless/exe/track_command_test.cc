@@ -347,8 +347,8 @@ TEST(TrackCommandTest, CommandLine) {
   std::vector<std::string> args = {"markerless track", Capture2().string(), "--out",
                                    (dir / "result").string(), "--masks", "truth", "--particles",
                                    "20", "--layers", "2", "--frames", "0:1", "--threads", "1",
-                                   "--temporal", "constant", "--hierarchical", "--quiet",
-                                   "--resolution", "80", "--contour-weight", "0.25"};
+                                   "--temporal", "constant", "--schedule", "flat", "--quiet",
+                                   "--resolution", "80", "--contour-weight", "0.25", "--sigma-translation", "0.015"};
   std::vector<char*> argv;
   for (std::string& arg : args) argv.push_back(arg.data());
   ::testing::internal::CaptureStdout();
@@ -357,10 +357,11 @@ TEST(TrackCommandTest, CommandLine) {
   ExpectContains(printed, "tracked 2 frames");
   const TrackingResultInfo info = ReadTrackingResultInfo(dir / "result");
   ExpectContains(info.options_json, "\"temporal\":\"constant\"");
-  ExpectContains(info.options_json, "\"hierarchical\":true");
+  ExpectContains(info.options_json, "\"hierarchical\":false");
   ExpectContains(info.options_json, "\"tracking_size\":80");
   ExpectContains(info.options_json, "\"contour_weight\":0.25");
-  ExpectContains(info.provenance.at("command_line"), "--hierarchical");
+  ExpectContains(info.options_json, "\"initial_stddev\":[0.015,0.015,0.015,0.02,");
+  ExpectContains(info.provenance.at("command_line"), "--schedule flat");
 }
 
 }  // namespace

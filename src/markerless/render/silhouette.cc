@@ -1,8 +1,10 @@
 #include "markerless/render/silhouette.h"
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <numbers>
 #include <unordered_map>
@@ -23,6 +25,7 @@
 #define MARKERLESS_SILHOUETTE_AVX2 0
 #endif
 
+#include "markerless/util/cpu_dispatch.h"
 #include "markerless/util/error.h"
 
 namespace markerless {
@@ -33,13 +36,7 @@ using U64 = std::uint64_t;
 using I64 = std::int64_t;
 
 // ---------------------------------------------------------------------------------------------
-// Popcount kernels. The build targets baseline x86-64 (no POPCNT instruction), so the hot counts
-// are compiled twice and picked at load time.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__GLIBC__)
-#define MARKERLESS_POPCNT_CLONES __attribute__((target_clones("popcnt", "default")))
-#else
-#define MARKERLESS_POPCNT_CLONES
-#endif
+// Popcount kernels, compiled with and without POPCNT (util/cpu_dispatch.h).
 
 enum class CountOp { kXor, kAndNot, kAnd, kSelf };
 
@@ -402,9 +399,10 @@ ProjectionResult ProjectSse2(const ProjectionParameters& p, const float* in, std
 
 #if MARKERLESS_SILHOUETTE_AVX2
 #define MARKERLESS_AVX2_INLINE inline __attribute__((target("avx2,popcnt"), always_inline))
+std::atomic<bool> avx2_allowed{true};  // silhouette_internal::AllowAvx2ForTesting
 bool HasAvx2() {
   static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("popcnt");
-  return has;
+  return has && avx2_allowed.load(std::memory_order_relaxed);
 }
 
 // The packed boxes (PackBox) of four vertices from their fixed-point x and y: ProjectSse2's code.
@@ -924,6 +922,16 @@ void SelectTriangles(const Eigen::Vector3i* tris, std::size_t begin, std::size_t
   *num_clip = clip_count;
 }
 
+// Boxes drawn in batches by pass 2 with AVX2: within kBatchBoxes[c] pixel centres (width x
+// height) and one mask word, each in the first class it fits. At tracking resolutions ~70 % of
+// the kept triangles of a body fit 2 x 2 and ~20 % more 4 x 4. (More classes, such as 1 x 1 or
+// 4 x 8, cost the selection more than they save.)
+struct BatchBox {
+  int width, height;
+};
+constexpr BatchBox kBatchBoxes[] = {{2, 2}, {4, 4}};
+constexpr int kNumBatchClasses = static_cast<int>(std::size(kBatchBoxes));
+
 #if MARKERLESS_SILHOUETTE_AVX2
 // For a byte mask m: byte j = the index of the j-th set bit of m (list compaction).
 constexpr std::array<std::uint64_t, 256> MakeCompactTable() {
@@ -950,6 +958,18 @@ MARKERLESS_AVX2_INLINE void GatherFixedAvx2(const long long* pairs, __m256i v, _
   *x = _mm256_permute2x128_si256(lo, hi, 0x20);
   *y = _mm256_permute2x128_si256(lo, hi, 0x31);
 }
+// The pixel-centre box of triangles with vertex coordinates a, b, c [1/16384 px] (int32 lanes; x
+// and y alike): begin = max(0, ceil min), end = min(last, floor max) (as PackBox and MinBox).
+MARKERLESS_AVX2_INLINE void PixelBoxAvx2(__m256i a, __m256i b, __m256i c, __m256i last,
+                                         __m256i* begin, __m256i* end) {
+  const __m256i round = _mm256_set1_epi32((1 << kSubpixelBits) - 1);  // ceil by shifting
+  *begin = _mm256_max_epi32(
+      _mm256_srai_epi32(_mm256_add_epi32(_mm256_min_epi32(_mm256_min_epi32(a, b), c), round),
+                        kSubpixelBits),
+      _mm256_setzero_si256());
+  *end = _mm256_min_epi32(
+      _mm256_srai_epi32(_mm256_max_epi32(_mm256_max_epi32(a, b), c), kSubpixelBits), last);
+}
 // Appends first + j for the set bits j of `bits` to list[*count...] (writes 8 entries).
 MARKERLESS_AVX2_INLINE void AppendAvx2(std::int32_t* list, std::size_t* count, unsigned bits,
                                        __m256i first) {
@@ -961,13 +981,16 @@ MARKERLESS_AVX2_INLINE void AppendAvx2(std::int32_t* list, std::size_t* count, u
 
 // SelectTriangles for triangles [0, 8 * (n / 8)), eight at a time with AVX2 (the same decisions:
 // the box from the vertices' fixed-point coordinates, which gives PackBox's emptiness; the area
-// in exact 64-bit products; a clipped vertex recognised by fixed x == kOutside). Returns the
-// number of triangles handled.
+// in exact 64-bit products; a clipped vertex recognised by fixed x == kOutside). A kept triangle
+// whose box is in batch class c goes to small[c] instead of kept[] (RasterizeSmallAvx2; these
+// lists too are written up to 8 entries past their counts num_small[c]). Returns the number of
+// triangles handled.
 template <bool kMayClip>
 __attribute__((target("avx2,popcnt"))) std::size_t SelectTrianglesAvx2(
     const Eigen::Vector3i* tris, std::size_t n, const std::int32_t* fixed, int width, int height,
-    bool cull, std::int32_t* kept, std::size_t* num_kept, std::int32_t* clip_list,
-    std::size_t* num_clip) {
+    bool cull, std::int32_t* kept, std::size_t* num_kept,
+    std::int32_t* const small[kNumBatchClasses], std::size_t num_small[kNumBatchClasses],
+    std::int32_t* clip_list, std::size_t* num_clip) {
   const std::size_t n8 = n & ~std::size_t{7};
   std::size_t kept_count = *num_kept, clip_count = *num_clip;
   const int* indices = n8 ? tris->data() : nullptr;
@@ -976,10 +999,9 @@ __attribute__((target("avx2,popcnt"))) std::size_t SelectTrianglesAvx2(
   const __m256i perm_b = _mm256_setr_epi32(1, 4, 7, 2, 5, 0, 3, 6);
   const __m256i perm_c = _mm256_setr_epi32(2, 5, 0, 3, 6, 1, 4, 7);
   const __m256i split = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
-  const __m256i round = _mm256_set1_epi32((1 << kSubpixelBits) - 1);
-  const __m256i zero = _mm256_setzero_si256();
   const __m256i x_last = _mm256_set1_epi32(width - 1), y_last = _mm256_set1_epi32(height - 1);
   const __m256i outside = _mm256_set1_epi32(kOutside);
+  const __m256i word_bits = _mm256_set1_epi32(64), bit_index = _mm256_set1_epi32(63);
   for (std::size_t t = 0; t < n8; t += 8) {
     // 8 triangles' indices (a b c interleaved) -> vectors of a, b, c.
     const __m256i v0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(indices + 3 * t));
@@ -995,20 +1017,10 @@ __attribute__((target("avx2,popcnt"))) std::size_t SelectTrianglesAvx2(
     GatherFixedAvx2(pairs, ia, split, &ax, &ay);
     GatherFixedAvx2(pairs, ib, split, &bx, &by);
     GatherFixedAvx2(pairs, ic, split, &cx, &cy);
-    // Pixel-centre box: [max(0, ceil min x), min(W - 1, floor max x)] (and y); empty iff
-    // begin > end in x or y.
-    const __m256i x_begin = _mm256_max_epi32(
-        _mm256_srai_epi32(_mm256_add_epi32(_mm256_min_epi32(_mm256_min_epi32(ax, bx), cx), round),
-                          kSubpixelBits),
-        zero);
-    const __m256i x_end = _mm256_min_epi32(
-        _mm256_srai_epi32(_mm256_max_epi32(_mm256_max_epi32(ax, bx), cx), kSubpixelBits), x_last);
-    const __m256i y_begin = _mm256_max_epi32(
-        _mm256_srai_epi32(_mm256_add_epi32(_mm256_min_epi32(_mm256_min_epi32(ay, by), cy), round),
-                          kSubpixelBits),
-        zero);
-    const __m256i y_end = _mm256_min_epi32(
-        _mm256_srai_epi32(_mm256_max_epi32(_mm256_max_epi32(ay, by), cy), kSubpixelBits), y_last);
+    // Pixel-centre box; empty iff begin > end in x or y.
+    __m256i x_begin, x_end, y_begin, y_end;
+    PixelBoxAvx2(ax, bx, cx, x_last, &x_begin, &x_end);
+    PixelBoxAvx2(ay, by, cy, y_last, &y_begin, &y_end);
     const unsigned empty = static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(
         _mm256_or_si256(_mm256_cmpgt_epi32(x_begin, x_end), _mm256_cmpgt_epi32(y_begin, y_end)))));
     // Twice the area = (bx - ax)(cy - ay) - (by - ay)(cx - ax) = p - q, 64-bit products of the
@@ -1041,6 +1053,22 @@ __attribute__((target("avx2,popcnt"))) std::size_t SelectTrianglesAvx2(
       keep &= ~clip;
       AppendAvx2(clip_list, &clip_count, clip, first);
     }
+    // Batch class c: x_end - x_begin < width_c, y_end - y_begin < height_c and
+    // x_begin % 64 + x_end - x_begin < 64 (one mask word).
+    const __m256i x_extent = _mm256_sub_epi32(x_end, x_begin);
+    const __m256i y_extent = _mm256_sub_epi32(y_end, y_begin);
+    const __m256i in_word = _mm256_cmpgt_epi32(
+        word_bits, _mm256_add_epi32(_mm256_and_si256(x_begin, bit_index), x_extent));
+    for (int c = 0; c < kNumBatchClasses; ++c) {
+      const __m256i fits = _mm256_and_si256(
+          _mm256_and_si256(_mm256_cmpgt_epi32(_mm256_set1_epi32(kBatchBoxes[c].width), x_extent),
+                           _mm256_cmpgt_epi32(_mm256_set1_epi32(kBatchBoxes[c].height), y_extent)),
+          in_word);
+      const unsigned in_class =
+          keep & static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(fits)));
+      AppendAvx2(small[c], &num_small[c], in_class, first);
+      keep &= ~in_class;
+    }
     AppendAvx2(kept, &kept_count, keep, first);
   }
   *num_kept = kept_count;
@@ -1048,77 +1076,151 @@ __attribute__((target("avx2,popcnt"))) std::size_t SelectTrianglesAvx2(
   return n8;
 }
 
-// Pass 2 (RasterizeKept) with AVX2: a box at most 4 pixels wide within one mask word and at most
-// 4 rows high (nearly all kept triangles at tracking resolutions) is filled without branches on
-// its size: the three edge values at 4 x 4 pixel centres (4 columns per 64-bit lane vector, row
-// by row), the pixels outside the box masked off, the rows below it written as 0 into its last
-// row. Other boxes take RasterizeInBox.
-__attribute__((target("avx2,popcnt"))) void RasterizeKeptAvx2(
-    const Eigen::Vector3i* tris, const std::int32_t* kept, std::size_t num_kept,
-    const std::int32_t* fixed, const std::uint64_t* boxes, bool cull, BitMask* mask) {
+// fx ty - fy tx of four (x, y) int32 pairs f and t (one per 64-bit lane), exact in int64.
+MARKERLESS_AVX2_INLINE __m256i CrossAvx2(__m256i f, __m256i t) {
+  return _mm256_sub_epi64(_mm256_mul_epi32(f, _mm256_srli_epi64(t, 32)),
+                          _mm256_mul_epi32(_mm256_srli_epi64(f, 32), t));
+}
+
+// SetUpEdges for one edge of four triangles (one per 64-bit lane): d = (dx, dy) of the edge as
+// int32 pairs, cross = its edge function at the box origin, flip = all ones where the area is
+// negative.
+MARKERLESS_AVX2_INLINE void EdgeAvx2(__m256i d, __m256i cross, __m256i flip, __m256i* value,
+                                     __m256i* step_x, __m256i* step_y) {
+  // Top-left iff key = (dy != 0 ? dy : -dx) < 0 iff the int64 dy 2^32 + ((-dx) xor 2^31) (that
+  // is, dy above the biased, unsigned -dx) is < 2^31.
+  const __m256i bias = _mm256_set1_epi32(static_cast<int>(0x80000000u));
+  const __m256i key = _mm256_blend_epi32(
+      d, _mm256_xor_si256(_mm256_sub_epi32(_mm256_setzero_si256(), d), bias), 0x55);
+  const __m256i not_top_left = _mm256_cmpgt_epi64(key, _mm256_set1_epi64x(0x7FFFFFFF));
+  // value = (E + [top-left] - 1) ^ flip; step_x = dy m, step_y = -dx m with m = -kOne ^ flip.
+  *value = _mm256_xor_si256(_mm256_add_epi64(cross, not_top_left), flip);
+  const __m256i minus_dy_one =
+      _mm256_mul_epi32(_mm256_srli_epi64(d, 32), _mm256_set1_epi64x(-kOne));
+  const __m256i dx_one = _mm256_mul_epi32(d, _mm256_set1_epi64x(kOne));
+  *step_x = _mm256_sub_epi64(_mm256_xor_si256(minus_dy_one, flip), flip);
+  *step_y = _mm256_sub_epi64(_mm256_xor_si256(dx_one, flip), flip);
+}
+
+// The complement of the sign bits (high halves) of outside[0..kWidth) (pixels x = 0.. of one
+// row, four triangles; kWidth = 2 or 4): the row's covered pixels, kWidth bits per triangle,
+// lane l's at kWidth * kLaneSlot[l] (lanes in order, except that for kWidth = 4 the unpacking of
+// the 128-bit halves gives lanes 0, 2, 1, 3).
+template <int kWidth>
+constexpr int kLaneSlot[4] = {0, kWidth == 4 ? 2 : 1, kWidth == 4 ? 1 : 2, 3};
+// The high halves of a and b, per 128-bit half {a lane 2h, b lane 2h, a 2h + 1, b 2h + 1}.
+MARKERLESS_AVX2_INLINE __m256i HighHalvesAvx2(__m256i a, __m256i b) {
+  return _mm256_blend_epi32(_mm256_srli_epi64(a, 32), b, 0xAA);
+}
+template <int kWidth>
+MARKERLESS_AVX2_INLINE unsigned CoveredBitsAvx2(const __m256i* outside) {
+  static_assert(kWidth == 2 || kWidth == 4);
+  if constexpr (kWidth == 2) {
+    return ~static_cast<unsigned>(
+        _mm256_movemask_ps(_mm256_castsi256_ps(HighHalvesAvx2(outside[0], outside[1]))));
+  } else {
+    const __m256i low = HighHalvesAvx2(outside[0], outside[1]);   // x = 0, 1
+    const __m256i high = HighHalvesAvx2(outside[2], outside[3]);  // x = 2, 3
+    const unsigned even = static_cast<unsigned>(
+        _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_unpacklo_epi64(low, high))));
+    const unsigned odd = static_cast<unsigned>(
+        _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_unpackhi_epi64(low, high))));
+    return ~(even | odd << 8);
+  }
+}
+
+// Pass 2 for the boxes of batch class c = (kWidth, kHeight) (SelectTrianglesAvx2's small[c]),
+// four triangles at a time, one per 64-bit lane: SetUpEdges in the lanes, then the three values
+// at kWidth x kHeight pixel centres from the box's first. The selection has rejected empty
+// boxes, zero areas and (cull) back faces, so every triangle is drawn. num_small is a multiple
+// of 4 (a repeated entry draws the same pixels again).
+template <int kWidth, int kHeight>
+__attribute__((target("avx2,popcnt"))) void RasterizeSmallAvx2(
+    const Eigen::Vector3i* tris, const std::int32_t* small, std::size_t num_small,
+    const std::int32_t* fixed, int width, int height, BitMask* mask) {
+  if (num_small == 0) return;  // tris may be null then
   U64* const words = mask->Row(0);
   const std::size_t words_per_row = static_cast<std::size_t>(mask->words_per_row());
-  const __m256i odd = _mm256_setr_epi64x(0, -1, 0, -1), high = _mm256_setr_epi64x(0, 0, -1, -1);
-  for (std::size_t i = 0; i < num_kept; ++i) {
-    const Eigen::Vector3i& tri = tris[kept[i]];
-    const std::uint32_t a = static_cast<std::uint32_t>(tri[0]),
-                        b = static_cast<std::uint32_t>(tri[1]),
-                        c = static_cast<std::uint32_t>(tri[2]);
-    bool non_empty;
-    const PixelBox box = UnpackBox(MinBox(boxes, a, b, c, &non_empty));
-    const int span_max = box.x_end - box.x_begin, shift = box.x_begin & 63;
-    const int row_max = box.y_end - box.y_begin;
-    if ((span_max > 3) | (shift + span_max >= 64) | (row_max > 3)) {
-      RasterizeInBox(fixed[2 * a], fixed[2 * a + 1], fixed[2 * b], fixed[2 * b + 1], fixed[2 * c],
-                     fixed[2 * c + 1], box, cull, mask);
-      continue;
+  const int* indices = tris->data();
+  const long long* pairs = reinterpret_cast<const long long*>(fixed);  // (x, y) per vertex
+  const __m256i zero = _mm256_setzero_si256();
+  const __m256i last = _mm256_setr_epi32(width - 1, height - 1, width - 1, height - 1, width - 1,
+                                         height - 1, width - 1, height - 1);
+  for (std::size_t i = 0; i < num_small; i += 4) {
+    const __m128i t = _mm_loadu_si128(reinterpret_cast<const __m128i*>(small + i));
+    const __m128i first = _mm_add_epi32(_mm_add_epi32(t, t), t);  // 3 t
+    const __m256i p0 = _mm256_i32gather_epi64(pairs, _mm_i32gather_epi32(indices, first, 4), 8);
+    const __m256i p1 = _mm256_i32gather_epi64(pairs, _mm_i32gather_epi32(indices + 1, first, 4), 8);
+    const __m256i p2 = _mm256_i32gather_epi64(pairs, _mm_i32gather_epi32(indices + 2, first, 4), 8);
+    // The box as (x, y) pairs (as the selection); extent = end - begin < (kWidth, kHeight).
+    __m256i begin, end;
+    PixelBoxAvx2(p0, p1, p2, last, &begin, &end);
+    const __m256i extent = _mm256_sub_epi32(end, begin);
+    // Vertices relative to the box's first pixel centre o (SetUpEdges); edge k from vertex k+1
+    // to k+2.
+    const __m256i origin = _mm256_slli_epi32(begin, kSubpixelBits);
+    const __m256i a = _mm256_sub_epi32(p0, origin), b = _mm256_sub_epi32(p1, origin),
+                  c = _mm256_sub_epi32(p2, origin);
+    const __m256i cross[3] = {CrossAvx2(b, c), CrossAvx2(c, a), CrossAvx2(a, b)};
+    const __m256i d[3] = {_mm256_sub_epi32(c, b), _mm256_sub_epi32(a, c), _mm256_sub_epi32(b, a)};
+    const __m256i area = _mm256_add_epi64(_mm256_add_epi64(cross[0], cross[1]), cross[2]);
+    const __m256i flip = _mm256_cmpgt_epi64(zero, area);
+    __m256i value[3], step_x[3], step_y[3];
+    for (int k = 0; k < 3; ++k) EdgeAvx2(d[k], cross[k], flip, &value[k], &step_x[k], &step_y[k]);
+    // beyond_x[x], beyond_y[y]: the sign bit (high half) set where x (y) > the box's extent.
+    __m256i beyond_x[kWidth], beyond_y[kHeight];
+    for (int x = 0; x < kWidth; ++x) {
+      beyond_x[x] = _mm256_slli_epi64(_mm256_cmpgt_epi32(_mm256_set1_epi32(x), extent), 32);
     }
-    // Skip a box whose pixels are all set already (overlapping faces; without culling, most
-    // back faces). Rows below the box repeat its last row.
-    const U64 column_mask = (U64{2} << span_max) - 1;
-    U64* const row = words + static_cast<std::size_t>(box.y_begin) * words_per_row + (box.x_begin >> 6);
-    const U64 need = column_mask << shift;
-    U64 covered = ~U64{0};
-    for (int y = 0; y < 4; ++y) {
-      const int beyond = row_max - y;
-      covered &= row[static_cast<std::size_t>(y + (beyond & (beyond >> 31))) * words_per_row];
+    for (int y = 0; y < kHeight; ++y) {
+      beyond_y[y] = _mm256_cmpgt_epi32(_mm256_set1_epi32(y), extent);
     }
-    if ((covered & need) == need) continue;
-    Edges e;
-    if (!SetUpEdges(fixed[2 * a], fixed[2 * a + 1], fixed[2 * b], fixed[2 * b + 1], fixed[2 * c],
-                    fixed[2 * c + 1], static_cast<I64>(box.x_begin) << kSubpixelBits,
-                    static_cast<I64>(box.y_begin) << kSubpixelBits, cull, &e)) {
-      continue;
+    unsigned row_bits[kHeight];
+    for (int y = 0; y < kHeight; ++y) {
+      // The sign bit of outside[x] is set iff pixel centre o + (x, y) is not covered or beyond
+      // the box.
+      __m256i outside[kWidth];
+      for (int x = 0; x < kWidth; ++x) outside[x] = _mm256_or_si256(beyond_x[x], beyond_y[y]);
+      for (int k = 0; k < 3; ++k) {
+        __m256i v = value[k];
+        for (int x = 0; x < kWidth; ++x) {
+          outside[x] = _mm256_or_si256(outside[x], v);
+          v = _mm256_add_epi64(v, step_x[k]);
+        }
+        value[k] = _mm256_add_epi64(value[k], step_y[k]);
+      }
+      row_bits[y] = CoveredBitsAvx2<kWidth>(outside);
     }
-    // Values at the 4 pixel centres of row 0: value + {0, 1, 2, 3} step_x.
-    __m256i r[3], step_y[3];
-    for (int k = 0; k < 3; ++k) {
-      const __m256i sx = _mm256_set1_epi64x(e.step_x[k]);
-      const __m256i columns = _mm256_add_epi64(_mm256_and_si256(sx, odd),
-                                               _mm256_and_si256(_mm256_add_epi64(sx, sx), high));
-      r[k] = _mm256_add_epi64(_mm256_set1_epi64x(e.value[k]), columns);
-      step_y[k] = _mm256_set1_epi64x(e.step_y[k]);
-    }
-    // Inside iff the three values' OR has a clear sign bit.
-    unsigned bits[4];
-    for (int y = 0; y < 4; ++y) {
-      bits[y] = static_cast<unsigned>(_mm256_movemask_pd(
-          _mm256_castsi256_pd(_mm256_or_si256(_mm256_or_si256(r[0], r[1]), r[2]))));
-      for (int k = 0; k < 3; ++k) r[k] = _mm256_add_epi64(r[k], step_y[k]);
-    }
-    for (int y = 0; y < 4; ++y) {
-      // Arithmetic, not branches: below = all ones iff y > row_max; then row min(y, row_max).
-      const int beyond = row_max - y;
-      const U64 below = static_cast<U64>(static_cast<I64>(beyond >> 31));
-      const std::size_t offset = static_cast<std::size_t>(y + (beyond & (beyond >> 31)));
-      row[offset * words_per_row] |= (~static_cast<U64>(bits[y]) & column_mask & ~below) << shift;
+    alignas(32) std::int32_t box[16];  // (x, y) of begin, then of extent, per lane
+    _mm256_store_si256(reinterpret_cast<__m256i*>(box), begin);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(box + 8), extent);
+    for (int l = 0; l < 4; ++l) {
+      const int x = box[2 * l], y = box[2 * l + 1], last_row = box[9 + 2 * l];
+      U64* const row = words + static_cast<std::size_t>(y) * words_per_row + (x >> 6);
+      const int slot = kWidth * kLaneSlot<kWidth>[l];
+      // Rows beyond the box have no bits; they go to its last row (the next may not exist).
+      for (int j = 0; j < kHeight; ++j) {
+        row[static_cast<std::size_t>(std::min(j, last_row)) * words_per_row] |=
+            static_cast<U64>((row_bits[j] >> slot) & ((1u << kWidth) - 1)) << (x & 63);
+      }
     }
   }
 }
 
+// RasterizeSmallAvx2 for every batch class.
+template <std::size_t... c>
+void RasterizeBatchesAvx2(std::index_sequence<c...>, const Eigen::Vector3i* tris,
+                          std::int32_t* const small[kNumBatchClasses],
+                          const std::size_t num_small[kNumBatchClasses], const std::int32_t* fixed,
+                          int width, int height, BitMask* mask) {
+  (RasterizeSmallAvx2<kBatchBoxes[c].width, kBatchBoxes[c].height>(tris, small[c], num_small[c],
+                                                                    fixed, width, height, mask),
+   ...);
+}
+
 #endif
 
-// Pass 2: rasterises the kept triangles (SelectTriangles).
+// Pass 2: rasterises the kept triangles (SelectTriangles; with AVX2, those not in a batch class).
 void RasterizeKept(const Eigen::Vector3i* tris, const std::int32_t* kept, std::size_t num_kept,
                    const std::int32_t* fixed, const std::uint64_t* boxes, bool cull,
                    BitMask* mask) {
@@ -1180,6 +1282,14 @@ void CheckIndices(std::span<const Eigen::Vector3i> triangles, std::uint32_t num_
 }
 
 }  // namespace
+
+namespace silhouette_internal {
+void AllowAvx2ForTesting([[maybe_unused]] bool allowed) {
+#if MARKERLESS_SILHOUETTE_AVX2
+  avx2_allowed.store(allowed, std::memory_order_relaxed);
+#endif
+}
+}  // namespace silhouette_internal
 
 // ---------------------------------------------------------------------------------------------
 // BitMask
@@ -1258,7 +1368,7 @@ BitMask MaskFromGray(const GrayImage& image, std::uint8_t threshold) {
   return mask;
 }
 
-void DownsampleMask(const BitMask& mask, int factor, BitMask* coarse) {
+MARKERLESS_POPCNT_CLONES void DownsampleMask(const BitMask& mask, int factor, BitMask* coarse) {
   if (factor < 1) MARKERLESS_THROW(InvalidInputError, "DownsampleMask: factor {} must be >= 1", factor);
   if (coarse == &mask) MARKERLESS_THROW(InvalidInputError, "DownsampleMask: output aliases input");
   const int width = mask.width(), height = mask.height();
@@ -1651,15 +1761,21 @@ void SilhouetteRenderer::Render(const Camera& camera,
   // are clipped afterwards.
   CheckIndices(triangles, num_vertices);
   const std::size_t num_triangles = triangles.size();
-  kept_.resize(num_triangles + 8);  // the selection writes up to 8 entries past the count
-  if (any_code != 0) clip_triangles_.resize(num_triangles + 8);
+  // The selection writes up to 8 entries past the counts; the AVX2 one splits kept_ into lists
+  // of up to num_triangles + 8: other boxes, then one per batch class.
+  const std::size_t list_size = num_triangles + 8;
+  [[maybe_unused]] std::int32_t* small[kNumBatchClasses];
+  [[maybe_unused]] std::size_t num_small[kNumBatchClasses] = {};
+  kept_.resize((1 + kNumBatchClasses) * list_size);
+  for (int c = 0; c < kNumBatchClasses; ++c) small[c] = kept_.data() + (1 + c) * list_size;
+  if (any_code != 0) clip_triangles_.resize(list_size);
   std::size_t num_kept = 0, num_clip = 0, done = 0;
   auto select = [&]<bool kMayClip>() {
 #if MARKERLESS_SILHOUETTE_AVX2
     if (HasAvx2()) {
       done = SelectTrianglesAvx2<kMayClip>(triangles.data(), num_triangles, fixed_.data(), width,
-                                           height, cull, kept_.data(), &num_kept,
-                                           clip_triangles_.data(), &num_clip);
+                                           height, cull, kept_.data(), &num_kept, small,
+                                           num_small, clip_triangles_.data(), &num_clip);
     }
 #endif
     SelectTriangles<kMayClip>(triangles.data(), done, num_triangles, fixed_.data(), box_.data(),
@@ -1673,15 +1789,14 @@ void SilhouetteRenderer::Render(const Camera& camera,
   }
 #if MARKERLESS_SILHOUETTE_AVX2
   if (HasAvx2()) {
-    RasterizeKeptAvx2(triangles.data(), kept_.data(), num_kept, fixed_.data(), box_.data(), cull,
-                      mask);
-  } else {
-    RasterizeKept(triangles.data(), kept_.data(), num_kept, fixed_.data(), box_.data(), cull,
-                  mask);
+    for (int c = 0; c < kNumBatchClasses; ++c) {
+      for (std::size_t& n = num_small[c]; n % 4 != 0; ++n) small[c][n] = small[c][n - 1];  // pad
+    }
+    RasterizeBatchesAvx2(std::make_index_sequence<kNumBatchClasses>(), triangles.data(), small,
+                         num_small, fixed_.data(), width, height, mask);
   }
-#else
-  RasterizeKept(triangles.data(), kept_.data(), num_kept, fixed_.data(), box_.data(), cull, mask);
 #endif
+  RasterizeKept(triangles.data(), kept_.data(), num_kept, fixed_.data(), box_.data(), cull, mask);
   for (std::size_t i = 0; i < num_clip; ++i) {
     const int n = ClipTriangle(camera, world_vertices, triangles[clip_triangles_[i]]);
     const I64* p = polygon_fixed_.data();

@@ -191,4 +191,11 @@ class SilhouetteRenderer {
   std::vector<int> clipped_sources_;
 };
 
+namespace silhouette_internal {
+// Test hook: false makes SilhouetteRenderer take the SSE2 / scalar paths even where the CPU has
+// AVX2 (so tests can compare both); true (the default) restores run-time dispatch. Not while
+// another thread renders.
+void AllowAvx2ForTesting(bool allowed);
+}  // namespace silhouette_internal
+
 }  // namespace markerless

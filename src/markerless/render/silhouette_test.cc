@@ -8,6 +8,7 @@
 #include <deque>
 #include <limits>
 #include <numbers>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -615,15 +616,21 @@ TEST(SilhouetteRendererTest, TrianglesBehindTheCameraAreClippedNotDropped) {
   EXPECT_EQ(mask.Count(), 0);
 }
 
-// Exact ties: with fx = 1, cx = 0 and vertices at depth 1, projected coordinates equal the
-// vertices' x and y, so triangles on a 1/4-pixel grid put many pixel centres exactly on edges.
-// The renderer and RasterizeTriangle (triangle_rasterizer.h) apply the same top-left rule.
-TEST(SilhouetteRendererTest, TopLeftRuleMatchesTriangleRasterizerOnExactTies) {
+// With fx = fy = 1, cx = cy = 0 and vertices at depth 1, projected coordinates equal the
+// vertices' x and y.
+Camera UnitCamera(int width, int height) {
   Camera camera;
   camera.name = "unit";
-  camera.width = 70;
-  camera.height = 40;
+  camera.width = width;
+  camera.height = height;
   camera.fx = camera.fy = 1.0;
+  return camera;
+}
+
+// Exact ties: triangles on a 1/4-pixel grid (UnitCamera) put many pixel centres exactly on edges.
+// The renderer and RasterizeTriangle (triangle_rasterizer.h) apply the same top-left rule.
+TEST(SilhouetteRendererTest, TopLeftRuleMatchesTriangleRasterizerOnExactTies) {
+  const Camera camera = UnitCamera(70, 40);
   RandomStream random(7);
   SilhouetteRenderer renderer;
   BitMask mask;
@@ -813,6 +820,101 @@ TEST(SilhouetteRendererTest, ExtremePincushionProjectionsStayBounded) {
   EXPECT_GT(on_box, 0);  // the image-plane clip was needed
   CheckAgainst(mask, ReferenceCoverage(polygons, 160, 120), "pincushion");
   EXPECT_GT(mask.Count(), 0);
+}
+
+// Renders with the AVX2 kernels (where the CPU has them) and with the SSE2 / scalar baseline.
+void RenderBothPaths(SilhouetteRenderer* renderer, const Camera& camera,
+                     std::span<const Eigen::Vector3f> vertices,
+                     std::span<const Eigen::Vector3i> triangles, BitMask* fast, BitMask* baseline) {
+  renderer->Render(camera, vertices, triangles, fast);
+  silhouette_internal::AllowAvx2ForTesting(false);
+  renderer->Render(camera, vertices, triangles, baseline);
+  silhouette_internal::AllowAvx2ForTesting(true);
+}
+
+// The AVX2 kernels (projection, selection, batched small boxes) must give the baseline's bits.
+void ExpectPathsAgree(const BodyModel& body, std::uint64_t seed, int trials) {
+  PosedBody posed(body);
+  RandomStream random(seed);
+  SilhouetteRenderOptions closed;
+  closed.closed_mesh = IsClosedOrientedMesh(body.skin.triangles);
+  SilhouetteRenderer culling(closed), plain;
+  const std::pair<int, int> sizes[] = {{80, 60}, {97, 61}, {130, 97}, {160, 120}, {333, 250}};
+  BitMask fast, baseline;
+  std::int64_t covered = 0;
+  for (int trial = 0; trial < trials; ++trial) {
+    const PosedMesh mesh = posed.Pose(&random);
+    const View view = static_cast<View>(trial % 4);
+    const auto [width, height] = sizes[trial % 5];
+    const Camera camera = RandomCamera(view, width, height, trial % 3 == 0, mesh, &random);
+    for (SilhouetteRenderer* renderer : {&culling, &plain}) {
+      RenderBothPaths(renderer, camera, mesh.vertices, mesh.triangles, &fast, &baseline);
+      ASSERT_TRUE(fast == baseline) << body.name << " trial " << trial << " (" << ViewName(view)
+                                    << ", " << width << "x" << height << "): "
+                                    << CountXor(fast, baseline) << " pixels differ";
+      covered += fast.Count();
+    }
+  }
+  EXPECT_GT(covered, 0);
+}
+
+TEST(SilhouetteRendererTest, Avx2AndBaselinePathsGiveIdenticalMasks) {
+  ExpectPathsAgree(ProceduralBody(), 66, 200);
+}
+
+TEST(SilhouetteRendererTest, Avx2AndBaselinePathsGiveIdenticalMasksForMakeHuman) {
+  MARKERLESS_REQUIRE_SHARED_DATA();
+  MakeHumanBodyOptions options;
+  options.data_dir = testing::SharedDataFile("makehuman");
+  options.proxy = "proxy741";
+  ExpectPathsAgree(LoadMakeHumanBody(options), 67, 200);
+}
+
+// Exact ties for many small triangles in one call (the batched kernels run on 8 or more): a soup
+// of triangles with vertices on a 1/4-pixel grid (UnitCamera), boxes of 1 to 5 pixel
+// centres a side, some next to the mask words' boundaries at x = 64 and 128. Each path must give
+// the union of RasterizeTriangle's pixels; with closed_mesh (no clipping here) the triangles of
+// positive image area (clockwise, x right, y down) are culled.
+TEST(SilhouetteRendererTest, TopLeftRuleOnExactTiesForManySmallTriangles) {
+  const Camera camera = UnitCamera(140, 40);
+  RandomStream random(8);
+  SilhouetteRenderOptions closed;
+  closed.closed_mesh = true;
+  SilhouetteRenderer plain, culling(closed);
+  BitMask fast, baseline;
+  auto quarter = [](double v) { return std::round(v * 4) / 4; };
+  for (int trial = 0; trial < 300; ++trial) {
+    std::vector<Eigen::Vector3f> vertices;
+    std::vector<Eigen::Vector3i> triangles;
+    BitMask expected(140, 40), expected_front(140, 40);
+    const int count = 8 + trial % 40;
+    for (int t = 0; t < count; ++t) {
+      const double extent = trial % 2 ? 2.5 : 5.0;
+      const double x0 = t % 4 == 0 ? 64.0 * (1 + t % 8 / 4) + random.Uniform(-3.0, 1.0)
+                                   : random.Uniform(-2.0, 141.0);
+      const Eigen::Vector2d origin(quarter(x0), quarter(random.Uniform(-2.0, 41.0)));
+      Eigen::Vector2d p[3];
+      for (int k = 0; k < 3; ++k) {
+        p[k] = origin + Eigen::Vector2d(quarter(random.Uniform(0.0, extent)),
+                                        quarter(random.Uniform(0.0, extent)));
+        vertices.emplace_back(static_cast<float>(p[k].x()), static_cast<float>(p[k].y()), 1.0f);
+      }
+      triangles.emplace_back(3 * t, 3 * t + 1, 3 * t + 2);
+      const Eigen::Vector2d u = p[1] - p[0], v = p[2] - p[0];
+      const bool front = u.x() * v.y() - u.y() * v.x() < 0;  // exact on the 1/4 grid
+      RasterizeTriangle(p[0], p[1], p[2], 140, 40, [&](int x, int y, double, double, double) {
+        expected.Set(x, y);
+        if (front) expected_front.Set(x, y);
+      });
+    }
+    for (SilhouetteRenderer* renderer : {&plain, &culling}) {
+      RenderBothPaths(renderer, camera, vertices, triangles, &fast, &baseline);
+      const BitMask& want = renderer == &plain ? expected : expected_front;
+      ASSERT_TRUE(fast == want) << "trial " << trial << " AVX2 path\n" << MaskToString(fast)
+                                << "\n" << MaskToString(want);
+      ASSERT_TRUE(baseline == want) << "trial " << trial << " baseline path";
+    }
+  }
 }
 
 }  // namespace

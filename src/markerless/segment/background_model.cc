@@ -6,6 +6,7 @@
 #include <limits>
 #include <numbers>
 
+#include "markerless/util/cpu_dispatch.h"
 #include "markerless/util/error.h"
 #include "markerless/util/timer.h"
 
@@ -457,13 +458,7 @@ namespace {
 
 constexpr int kB = BackgroundModel::kTilePixels;
 
-// The kernel is compiled for the baseline ISA and, on x86-64 GCC, also for x86-64-v3 (AVX2, FMA);
-// the loader picks the best one the CPU supports (no -march=native needed).
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define MARKERLESS_VECTOR_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
-#else
-#define MARKERLESS_VECTOR_CLONES
-#endif
+// The kernels are compiled for the baseline ISA and for x86-64-v3 (AVX2, FMA; util/cpu_dispatch.h).
 
 // A view of one tile of the model.
 struct TileView {
@@ -478,7 +473,7 @@ struct TileView {
 // luma when InC = 3 and D = 1) and m = max_i t_i, t_i = a_i - K sum_c ((x_c - u_q) r_q)^2.
 // Loops written for auto-vectorisation.
 template <int D, int InC>
-MARKERLESS_VECTOR_CLONES void TileMaxTerm(const std::uint8_t* __restrict in, int n, TileView tile,
+MARKERLESS_X86_64_V3_CLONES void TileMaxTerm(const std::uint8_t* __restrict in, int n, TileView tile,
                                           const float* __restrict lut, float scale,
                                           float* __restrict x, float* __restrict m) {
   if constexpr (InC == D) {
@@ -543,7 +538,7 @@ float ExactLogP(const TileView& tile, int j, const float* x) {
 // and shadow[j] = 1 when some component has alpha in [min, max] and CD^2 <= max_cd^2. Branch-free
 // float lanes (vectorised like TileMaxTerm; BackgroundModel::IsShadowPixel is the double reference).
 template <int D>
-MARKERLESS_VECTOR_CLONES void TileShadow(const TileView tile, int n, const float* __restrict x,
+MARKERLESS_X86_64_V3_CLONES void TileShadow(const TileView tile, int n, const float* __restrict x,
                                          float min_brightness, float max_brightness,
                                          float max_cd2_scaled, std::int32_t* __restrict shadow) {
   for (int j = 0; j < n; ++j) shadow[j] = 0;

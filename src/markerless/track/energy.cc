@@ -7,6 +7,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "markerless/util/cpu_dispatch.h"
 #include "markerless/util/error.h"
 
 namespace markerless {
@@ -132,25 +133,27 @@ void SilhouetteEnergy::RenderPosed(const ViewObservation& view, EnergyScratch* s
                            &scratch->rendered);
 }
 
-void SilhouetteEnergy::CompareView(const ViewObservation& view, EnergyScratch* scratch,
-                                   double* silhouette, double* contour) const {
-  const BitMask& model_mask = scratch->rendered;
-  const BitMask& observed = view.mask;
-  if (model_mask.width() != observed.width() || model_mask.height() != observed.height())
-    MARKERLESS_THROW(InvalidInputError, "camera '{}': rendered mask {}x{} vs observed {}x{}",
-                     view.camera_name, model_mask.width(), model_mask.height(), observed.width(),
-                     observed.height());
+namespace {
+
+// The sums of one model / observation comparison (CompareView).
+struct MaskComparison {
+  std::int64_t xor_count = 0;      // |O xor M|
+  std::int64_t model_count = 0;    // |M|
+  std::int64_t contour_count = 0;  // |C|, the model's contour pixels
+  double contour_sum = 0;          // sum over C of min(d_O(p), tau) [px]
+};
+
+// One pass over the words (same size masks; edge: d_O row-major, width x height floats):
+// |O xor M|, |M|, and the model contour
+//   C = M and not (M_left and M_right and M_up and M_down)
+// (out-of-image neighbours are clear; padding bits are 0), whose set bits (ctz) sum the
+// truncated edge distances min(d_O(p), tau). Compiled with and without POPCNT.
+MARKERLESS_POPCNT_CLONES MaskComparison CompareMaskWords(const BitMask& model_mask,
+                                                         const BitMask& observed,
+                                                         const float* edge, float tau) {
   const int width = model_mask.width(), height = model_mask.height();
   const int words = model_mask.words_per_row();
-  const float tau = view.truncation_px;
-  const float* edge = view.edge_distance.data();
-
-  // One pass over the words: |O xor M|, |M|, and the model contour
-  //   C = M and not (M_left and M_right and M_up and M_down)
-  // (out-of-image neighbours are clear; padding bits are 0), whose set bits (ctz) sum the
-  // truncated edge distances min(d_O(p), tau).
-  std::int64_t xor_count = 0, model_count = 0, contour_count = 0;
-  double contour_sum = 0;
+  MaskComparison c;
   for (int y = 0; y < height; ++y) {
     const U64* m = model_mask.Row(y);
     const U64* o = observed.Row(y);
@@ -159,9 +162,9 @@ void SilhouetteEnergy::CompareView(const ViewObservation& view, EnergyScratch* s
     const float* edge_row = edge + static_cast<std::size_t>(y) * width;
     for (int i = 0; i < words; ++i) {
       const U64 w = m[i];
-      xor_count += std::popcount(w ^ o[i]);
+      c.xor_count += std::popcount(w ^ o[i]);
       if (w == 0) continue;
-      model_count += std::popcount(w);
+      c.model_count += std::popcount(w);
       // Bit x of `left` is pixel x - 1, of `right` pixel x + 1.
       const U64 left = (w << 1) | (i > 0 ? m[i - 1] >> 63 : 0);
       const U64 right = (w >> 1) | (i + 1 < words ? m[i + 1] << 63 : 0);
@@ -169,18 +172,34 @@ void SilhouetteEnergy::CompareView(const ViewObservation& view, EnergyScratch* s
       U64 boundary = w & ~(left & right & vertical);
       const float* edge_word = edge_row + i * 64;
       float word_sum = 0;
-      contour_count += std::popcount(boundary);
+      c.contour_count += std::popcount(boundary);
       while (boundary) {
         const int bit = std::countr_zero(boundary);
         word_sum += std::min(edge_word[bit], tau);
         boundary &= boundary - 1;
       }
-      contour_sum += word_sum;
+      c.contour_sum += word_sum;
     }
   }
-  const std::int64_t union_area = view.area + model_count;
-  *silhouette = union_area > 0 ? static_cast<double>(xor_count) / union_area : 0.0;
-  *contour = contour_count > 0 ? contour_sum / (static_cast<double>(tau) * contour_count) : 1.0;
+  return c;
+}
+
+}  // namespace
+
+void SilhouetteEnergy::CompareView(const ViewObservation& view, EnergyScratch* scratch,
+                                   double* silhouette, double* contour) const {
+  const BitMask& model_mask = scratch->rendered;
+  const BitMask& observed = view.mask;
+  if (model_mask.width() != observed.width() || model_mask.height() != observed.height())
+    MARKERLESS_THROW(InvalidInputError, "camera '{}': rendered mask {}x{} vs observed {}x{}",
+                     view.camera_name, model_mask.width(), model_mask.height(), observed.width(),
+                     observed.height());
+  const float tau = view.truncation_px;
+  const MaskComparison c = CompareMaskWords(model_mask, observed, view.edge_distance.data(), tau);
+  const std::int64_t union_area = view.area + c.model_count;
+  *silhouette = union_area > 0 ? static_cast<double>(c.xor_count) / union_area : 0.0;
+  *contour =
+      c.contour_count > 0 ? c.contour_sum / (static_cast<double>(tau) * c.contour_count) : 1.0;
 }
 
 double SilhouetteEnergy::Evaluate(const FrameObservations& observations,

@@ -1,6 +1,7 @@
 #include "markerless/track/tracker.h"
 
 #include <Eigen/Eigenvalues>
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -13,6 +14,7 @@
 #include <limits>
 #include <numbers>
 #include <optional>
+#include <utility>
 
 #include "markerless/body/joint_map.h"
 #include "markerless/body/kinematics.h"
@@ -80,7 +82,23 @@ double Constrain(const DofInfo& info, double value) {
 }  // namespace
 
 const char* TemporalModelName(TemporalModel model) {
-  return model == TemporalModel::kZeroVelocity ? "zero" : "constant";
+  switch (model) {
+    case TemporalModel::kZeroVelocity:
+      return "zero";
+    case TemporalModel::kConstantVelocity:
+      return "constant";
+    case TemporalModel::kRootVelocity:
+      return "root";
+  }
+  return "unknown";
+}
+
+TemporalModel TemporalModelFromName(const std::string& name) {
+  for (const TemporalModel model : {TemporalModel::kZeroVelocity, TemporalModel::kConstantVelocity,
+                                    TemporalModel::kRootVelocity}) {
+    if (name == TemporalModelName(model)) return model;
+  }
+  MARKERLESS_THROW(InvalidInputError, "unknown temporal model '{}' (zero, constant or root)", name);
 }
 
 bool AnnealingOptions::Check(std::string* why) const {
@@ -93,7 +111,8 @@ bool AnnealingOptions::Check(std::string* why) const {
   if (layers < 1 || layers > kMaxLayers)
     return fail(fmt::format("layers {} outside [1, {}]", layers, kMaxLayers));
   if (hierarchical && layers < 2)
-    return fail(fmt::format("hierarchical annealing needs >= 2 layers, got {}", layers));
+    return fail(fmt::format(
+        "hierarchical annealing needs >= 2 layers, got {} (use the flat schedule)", layers));
   if (!(survival_rate > 0.0 && survival_rate <= 1.0))
     return fail(fmt::format("survival rate {} outside (0, 1]", survival_rate));
   for (Eigen::Index i = 0; i < initial_stddev.size(); ++i)
@@ -104,14 +123,29 @@ bool AnnealingOptions::Check(std::string* why) const {
   return true;
 }
 
-Eigen::VectorXd DefaultInitialStddev(const DofLayout& layout) {
+bool InitialStddevOptions::Check(std::string* why) const {
+  const auto fail = [&](const std::string& text) {
+    if (why) *why = text;
+    return false;
+  };
+  for (const auto& [name, value] : {std::pair{"translation", translation},
+                                    std::pair{"root rotation", root_rotation},
+                                    std::pair{"joint rotation", joint_rotation}}) {
+    if (!std::isfinite(value) || value < 0)
+      return fail(fmt::format("initial {} stddev {} is not finite and >= 0", name, value));
+  }
+  return true;
+}
+
+Eigen::VectorXd DefaultInitialStddev(const DofLayout& layout, const InitialStddevOptions& sigma_0) {
   Eigen::VectorXd stddev(layout.Size());
   for (int d = 0; d < layout.Size(); ++d) {
     const StateDof& dof = layout.dofs[d];
     const std::string_view channel =
         dof.name.size() >= 2 ? std::string_view(dof.name).substr(dof.name.size() - 2) : "";
     const bool translation = !channel.empty() && channel[0] == 'T';
-    double sigma = translation ? 0.01 : (dof.joint == 0 ? 0.02 : 0.05);
+    double sigma = translation ? sigma_0.translation
+                               : (dof.joint == 0 ? sigma_0.root_rotation : sigma_0.joint_rotation);
     const double range = dof.limits.upper - dof.limits.lower;
     if (std::isfinite(range)) sigma = std::min(sigma, 0.25 * range);
     stddev[d] = sigma;
@@ -444,12 +478,17 @@ FrameEstimate AnnealedParticleFilter::Track(const FrameObservations& observation
       spdlog::warn("frame {}: view '{}' has an empty silhouette; tracking from the other {} views",
                    frame_index, view.camera_name, usable);
 
-  // Constant velocity: v = x_{t-1} - x_{t-2} (angle differences wrapped for circular DOFs).
+  // Velocity v = x_{t-1} - x_{t-2} (angle differences wrapped for circular DOFs); root velocity:
+  // only the root translation's entries, the others 0.
   std::optional<Eigen::VectorXd> velocity;
-  if (s.options.temporal == TemporalModel::kConstantVelocity && s.estimates.size() == 2) {
+  if (s.options.temporal != TemporalModel::kZeroVelocity && s.estimates.size() == 2) {
     velocity = s.estimates[1] - s.estimates[0];
-    for (int d = 0; d < s.layout.Size(); ++d)
+    for (int d = 0; d < s.layout.Size(); ++d) {
       if (s.info[d].kind == DofKind::kCircular) (*velocity)[d] = WrapAngle((*velocity)[d]);
+      const bool root_translation = s.layout.dofs[d].joint == 0 && !s.info[d].rotation;
+      if (s.options.temporal == TemporalModel::kRootVelocity && !root_translation)
+        (*velocity)[d] = 0.0;
+    }
   }
 
   FrameEstimate estimate;

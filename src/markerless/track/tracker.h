@@ -4,7 +4,8 @@
 // M annealing layers of N particles:
 //   layer 1   particles = the previous frame's resampled set moved by the temporal model
 //             (zero velocity: unchanged; constant velocity: + the last estimate's velocity,
-//             v = x_{t-1} - x_{t-2}, angles wrapped), then perturbed with P_0;
+//             v = x_{t-1} - x_{t-2}, angles wrapped; root velocity, the default: + v of the root
+//             translation only), then perturbed with P_0;
 //   each layer m = 1..M: energies E_i (energy.h), lambda_m = SolveAnnealingExponent(E, alpha),
 //             w_i = exp(-lambda_m E_i) normalised; for m < M systematic resampling
 //             (annealing.h) and a Gaussian step with diagonal covariance P_m = alpha^m P_0
@@ -26,7 +27,8 @@
 // shoulders). The first ceil(M/2) layers perturb only stage 1 (stage-2 DOFs keep each particle's
 // values), the remaining layers only stage 2, each stage starting at sigma_0 and shrinking by
 // alpha per layer; so a frame costs the same N M energy evaluations as the flat schedule. The
-// temporal velocity is applied to all DOFs in the first layer.
+// temporal velocity is applied to all DOFs in the first layer. Hierarchical is the default: on
+// the paper experiment's CMU walks it beats the flat schedule at equal evaluations.
 //
 // Lost tracking: a frame is `lost` when its estimate's energy E > 2 median and E > median + 0.1,
 // median = the running median of the last (up to) 15 energies of frames not flagged lost; at
@@ -49,10 +51,22 @@
 
 namespace markerless {
 
-enum class TemporalModel { kZeroVelocity, kConstantVelocity };
+// kZeroVelocity: the paper's (x_t = x_{t-1} + noise); kConstantVelocity: every DOF moves on by
+// its last velocity; kRootVelocity: only the root translation does (walking bodies move smoothly,
+// while limb velocities of noisy estimates add noise), every other DOF has zero velocity.
+enum class TemporalModel { kZeroVelocity, kConstantVelocity, kRootVelocity };
 
-// "zero" / "constant".
+// sigma_0 of each kind of state DOF, from which DefaultInitialStddev builds P_0.
+struct InitialStddevOptions {
+  double translation = 0.01;     // root translation [m]
+  double root_rotation = 0.02;   // rotations of the root joint [rad]
+  double joint_rotation = 0.05;  // rotations of every other joint [rad]
+  bool Check(std::string* why = nullptr) const;  // all finite and >= 0
+};
+
+// "zero" / "constant" / "root", and back (InvalidInputError naming any other name).
 const char* TemporalModelName(TemporalModel model);
+TemporalModel TemporalModelFromName(const std::string& name);
 
 struct AnnealingOptions {
   int particles = 200;             // N (>= 1)
@@ -60,23 +74,26 @@ struct AnnealingOptions {
   double survival_rate = 0.5;      // alpha_m, all layers, in (0, 1]
   Eigen::VectorXd initial_stddev;  // sqrt of diag P_0 per state DOF [rad or m], finite, >= 0;
                                    // empty: DefaultInitialStddev(layout)
-  TemporalModel temporal = TemporalModel::kZeroVelocity;
-  bool hierarchical = false;       // partitioned annealing (file comment), same total evaluations
+  TemporalModel temporal = TemporalModel::kRootVelocity;
+  bool hierarchical = true;        // partitioned annealing (file comment), same total evaluations;
+                                   // false: the flat schedule (every DOF in every layer)
   std::uint64_t seed = 1;          // every random draw derives from it
   int threads = 0;                 // worker threads (>= 0); 0: all cores; results identical for any
   bool Check(std::string* why = nullptr) const;
 };
 
-// The default sigma_0 per state DOF, sized for frame-to-frame motion of a 60 Hz walk (1 m/s:
-// the root moves 1.7 cm per frame, hips and shoulders up to ~0.04 rad, knees ~0.08 rad):
+// The default sigma_0 per state DOF (InitialStddevOptions), sized for frame-to-frame motion of a
+// 60 Hz walk once the root velocity is predicted (TemporalModel::kRootVelocity; the root moves up
+// to 2.7 cm per frame at 1.6 m/s, hips and shoulders turn up to ~0.04 rad, knees ~0.08 rad):
 //   translation (any)                              0.01 m
 //   rotation of the root joint                     0.02 rad (1.1 deg)
 //   rotation of any other joint                    0.05 rad (2.9 deg)
-// each capped at a quarter of the DOF's limit range. Tuned on the synthetic walk of
-// tracker_test.cc (cylinder body, ring:4 at 160x120, N 200, M 10): sigma x0.35..x0.7 of these
-// tracked alike (24-47 mm over seeds), x1.4 and x2 worse (the root translation dominates the
-// energy: 1 cm moves E by ~0.05 at this resolution).
-Eigen::VectorXd DefaultInitialStddev(const DofLayout& layout);
+// each capped at a quarter of the DOF's limit range. On the synthetic CMU walks of the paper
+// experiment (makehuman:proxy741, 4 views at 160 px, N 200, M 10, hierarchical, 5 seeds) these
+// with the root velocity gave 29.5 / 27.7 / 27.4 mm on 07_05 / 16_24 / 16_25, no frame over
+// 75 mm; with zero velocity they lag behind the fast walk 16_24 (44 mm, frames over 100 mm), and
+// zero velocity needs 0.02 m / 0.04 rad to follow it (31 mm; 0.03 m lost one seed).
+Eigen::VectorXd DefaultInitialStddev(const DofLayout& layout, const InitialStddevOptions& sigma = {});
 
 struct LayerStats {
   double lambda = 0;       // annealing exponent of the layer

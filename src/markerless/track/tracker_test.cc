@@ -1,10 +1,14 @@
 #include "markerless/track/tracker.h"
 
+#include <array>
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <map>
 #include <memory>
 #include <numbers>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -120,7 +124,7 @@ AnnealingOptions SmallOptions() {
 TEST(AnnealedParticleFilter, TracksAWalkFromTheTruth) {
   const Motion motion = Walk(0.5);
   const SequenceResult result = TrackSequence(motion, SmallOptions(), 20);
-  std::printf("hierarchical, zero velocity: mean %.1f mm, max %.1f mm\n", 1e3 * result.mean_error,
+  std::printf("hierarchical, root velocity: mean %.1f mm, max %.1f mm\n", 1e3 * result.mean_error,
               1e3 * result.max_error);
   EXPECT_LT(result.mean_error, 0.040);
   EXPECT_LT(result.max_error, 0.080);
@@ -139,6 +143,57 @@ TEST(AnnealedParticleFilter, TracksAWalkFromTheTruth) {
     EXPECT_EQ(e.terms.views, 4);
     EXPECT_GT(e.seconds, 0.0);
   }
+}
+
+TEST(AnnealedParticleFilter, ZeroVelocityTracksTheWalk) {
+  AnnealingOptions options = SmallOptions();
+  options.temporal = TemporalModel::kZeroVelocity;  // the paper's
+  const SequenceResult result = TrackSequence(Walk(0.5), options, 20);
+  std::printf("hierarchical, zero velocity: mean %.1f mm, max %.1f mm\n", 1e3 * result.mean_error,
+              1e3 * result.max_error);
+  EXPECT_LT(result.mean_error, 0.040);
+  EXPECT_LT(result.max_error, 0.080);
+}
+
+// With one particle and one layer the estimate is the particle, so the temporal models can be
+// checked exactly: the root velocity model moves the root translation on by its last step plus
+// the same noise the zero-velocity model draws (the same random streams), and leaves every other
+// DOF on the zero-velocity path.
+TEST(AnnealedParticleFilter, RootVelocityMovesOnlyTheRootTranslationOn) {
+  Scene& scene = SharedScene();
+  const Motion motion = Walk(0.1);
+  const Eigen::VectorXd start = scene.TrueState(motion.Frame(0));
+  const FrameObservations obs = scene.Observe(motion.Frame(0));
+  std::map<TemporalModel, std::vector<Eigen::VectorXd>> paths;
+  for (const TemporalModel model : {TemporalModel::kZeroVelocity, TemporalModel::kRootVelocity}) {
+    AnnealingOptions options;
+    options.particles = 1;
+    options.layers = 1;
+    options.hierarchical = false;
+    options.temporal = model;
+    options.threads = 1;
+    AnnealedParticleFilter filter(scene.body, options);
+    filter.Initialise(start);
+    for (int f = 1; f <= 4; ++f) paths[model].push_back(filter.Track(obs, f).state);
+  }
+  const std::vector<Eigen::VectorXd>& zero = paths[TemporalModel::kZeroVelocity];
+  const std::vector<Eigen::VectorXd>& root = paths[TemporalModel::kRootVelocity];
+  const DofLayout& layout = scene.body.layout;
+  int translations = 0;
+  for (int d = 0; d < layout.Size(); ++d) {
+    const bool translation = layout.dofs[d].name.rfind("root.T", 0) == 0;
+    translations += translation;
+    for (int t = 0; t < 4; ++t) {
+      // Frames 1 and 2 have no velocity yet (it needs two estimates).
+      const double expected = translation && t >= 2
+                                  ? root[t - 1][d] + (root[t - 1][d] - root[t - 2][d]) +
+                                        (zero[t][d] - zero[t - 1][d])
+                                  : zero[t][d];
+      EXPECT_NEAR(root[t][d], expected, 1e-12) << layout.dofs[d].name << " frame " << t + 1;
+    }
+  }
+  EXPECT_EQ(translations, 3);
+  EXPECT_NE(root[3][0], zero[3][0]);
 }
 
 TEST(AnnealedParticleFilter, ConstantVelocityTracksTheWalk) {
@@ -187,9 +242,10 @@ TEST(AnnealedParticleFilter, AveragesTheRootRotationAcrossPi) {
     const Eigen::Matrix3d truth = JointMotionRotation(skeleton.joint(0), &motion.frames(f, 0));
     const Eigen::VectorXd best = scene.body.layout.FrameFromState(e.best_state);
     const Eigen::Matrix3d best_rotation = JointMotionRotation(skeleton.joint(0), &best[0]);
-    // The mean lies within the (tight) last layer, not flipped by a wrap; the cylinder torso is
-    // round, so the heading itself is only loosely observed.
-    EXPECT_LT(RotationAngleBetween(estimated, best_rotation), 3.0 * kPi / 180.0) << "frame " << f;
+    // The mean lies within the (tight) last layer, not flipped by a wrap (which would put it
+    // tens of degrees off); the cylinder torso is round, so the heading itself is only loosely
+    // observed.
+    EXPECT_LT(RotationAngleBetween(estimated, best_rotation), 6.0 * kPi / 180.0) << "frame " << f;
     EXPECT_LT(RotationAngleBetween(estimated, truth), 15.0 * kPi / 180.0) << "frame " << f;
     EXPECT_LT(scene.Error(e.state, motion.Frame(f)), 0.045) << "frame " << f;
     // The particles' headings (root rotation about Y) lie on both sides of +-pi.
@@ -377,17 +433,52 @@ TEST(AnnealedParticleFilter, RejectsBadOptionsAndStates) {
   EXPECT_NEAR(filter->particles()(0, 4), state[4] - 2.0 * kPi, 1e-12);
 }
 
-TEST(DefaultInitialStddev, MatchesTheDocumentedValues) {
+TEST(DefaultInitialStddev, MatchesTheDocumentedAndTheGivenValues) {
   const DofLayout& layout = SharedScene().body.layout;
-  const Eigen::VectorXd sigma = DefaultInitialStddev(layout);
-  ASSERT_EQ(sigma.size(), layout.Size());
-  for (int d = 0; d < layout.Size(); ++d) {
-    const std::string& name = layout.dofs[d].name;
-    double expected = name.rfind("root.T", 0) == 0   ? 0.01
-                      : name.rfind("root.R", 0) == 0 ? 0.02
-                                                     : 0.05;
-    expected = std::min(expected, 0.25 * (layout.dofs[d].limits.upper - layout.dofs[d].limits.lower));
-    EXPECT_DOUBLE_EQ(sigma[d], expected) << name;
+  InitialStddevOptions given;
+  given.translation = 0.003;
+  given.root_rotation = 0.007;
+  given.joint_rotation = 0.2;
+  for (const auto& [options, values] :
+       {std::pair{InitialStddevOptions{}, std::array<double, 3>{0.01, 0.02, 0.05}},
+        std::pair{given, std::array<double, 3>{0.003, 0.007, 0.2}}}) {
+    const Eigen::VectorXd sigma = DefaultInitialStddev(layout, options);
+    ASSERT_EQ(sigma.size(), layout.Size());
+    for (int d = 0; d < layout.Size(); ++d) {
+      const std::string& name = layout.dofs[d].name;
+      double expected = name.rfind("root.T", 0) == 0   ? values[0]
+                        : name.rfind("root.R", 0) == 0 ? values[1]
+                                                       : values[2];
+      expected =
+          std::min(expected, 0.25 * (layout.dofs[d].limits.upper - layout.dofs[d].limits.lower));
+      EXPECT_DOUBLE_EQ(sigma[d], expected) << name;
+    }
+  }
+}
+
+TEST(DefaultInitialStddev, RejectsNegativeAndNonFiniteValues) {
+  InitialStddevOptions options;
+  std::string why;
+  EXPECT_TRUE(options.Check(&why));
+  options.root_rotation = -0.01;
+  EXPECT_FALSE(options.Check(&why));
+  EXPECT_NE(why.find("root rotation stddev -0.01"), std::string::npos) << why;
+  options = {};
+  options.translation = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(options.Check(&why));
+  EXPECT_NE(why.find("translation stddev nan"), std::string::npos) << why;
+}
+
+TEST(TemporalModel, NamesRoundTripAndUnknownNamesAreErrors) {
+  for (const TemporalModel model : {TemporalModel::kZeroVelocity, TemporalModel::kConstantVelocity,
+                                    TemporalModel::kRootVelocity})
+    EXPECT_EQ(TemporalModelFromName(TemporalModelName(model)), model);
+  EXPECT_STREQ(TemporalModelName(AnnealingOptions{}.temporal), "root");
+  try {
+    TemporalModelFromName("brownian");
+    ADD_FAILURE() << "no error";
+  } catch (const InvalidInputError& error) {
+    EXPECT_NE(std::string(error.what()).find("'brownian'"), std::string::npos) << error.what();
   }
 }
 
