@@ -434,18 +434,7 @@ int RunExperiment(int argc, char** argv) {
   app.add_option("--survival-rate", options.annealing.survival_rate, "alpha_m")
       ->capture_default_str();
   std::string temporal = TemporalModelName(options.annealing.temporal);
-  app.add_option("--temporal", temporal, "Temporal model: root, zero or constant (velocity)")
-      ->check(CLI::IsMember({"root", "zero", "constant"}))
-      ->capture_default_str();
-  app.add_option("--sigma-translation", options.sigma.translation, "P_0: root translation [m]")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  app.add_option("--sigma-root", options.sigma.root_rotation, "P_0: root rotations [rad]")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  app.add_option("--sigma-joint", options.sigma.joint_rotation, "P_0: joint rotations [rad]")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
+  AddTrackerModelFlags(&app, &temporal, &options.sigma);
   app.add_option("--resolution", options.observation.tracking_size,
                  "Tracking resolution (longer side) [px]")
       ->capture_default_str();

@@ -527,6 +527,26 @@ TrackCommandResult RunTrackImpl(const TrackCommandOptions& options,
   return result;
 }
 
+void AddTrackerModelFlags(CLI::App* app, std::string* temporal, InitialStddevOptions* sigma) {
+  app->add_option("--temporal", *temporal,
+                  "Temporal model: root (constant velocity of the root translation, zero for the "
+                  "rest), zero (velocity: the paper's) or constant (velocity of every DOF)")
+      ->check(CLI::IsMember({"zero", "constant", "root"}))
+      ->capture_default_str();
+  app->add_option("--sigma-translation", sigma->translation,
+                  "P_0: stddev of the root translation in the first layer [m]")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app->add_option("--sigma-root", sigma->root_rotation, "P_0: stddev of the root rotations [rad]")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app->add_option("--sigma-joint", sigma->joint_rotation,
+                  "P_0: stddev of the other joints' rotations [rad] (each capped at a quarter of "
+                  "its limit range)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+}
+
 namespace {
 
 // The signal (SIGINT, SIGTERM) that asked `markerless track` to stop, or 0. A lock-free atomic
@@ -600,26 +620,9 @@ int RunTrack(int argc, char** argv) {
   app.add_option("--survival-rate", annealing.survival_rate,
                  "Survival rate alpha of every layer (ESS = alpha N), in (0, 1]")
       ->capture_default_str();
-  std::string temporal = "root";
-  app.add_option("--temporal", temporal,
-                 "Temporal model: root (constant velocity of the root translation, zero for the "
-                 "rest), zero (velocity: the paper's) or constant (velocity of every DOF)")
-      ->check(CLI::IsMember({"zero", "constant", "root"}))
-      ->capture_default_str();
-  app.add_option("--sigma-translation", options.sigma.translation,
-                 "P_0: stddev of the root translation in the first layer [m]")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  app.add_option("--sigma-root", options.sigma.root_rotation,
-                 "P_0: stddev of the root rotations [rad]")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  app.add_option("--sigma-joint", options.sigma.joint_rotation,
-                 "P_0: stddev of the other joints' rotations [rad] (each capped at a quarter of "
-                 "its limit range)")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  std::string schedule = "hierarchical";
+  std::string temporal = TemporalModelName(annealing.temporal);
+  AddTrackerModelFlags(&app, &temporal, &options.sigma);
+  std::string schedule = annealing.hierarchical ? "hierarchical" : "flat";
   app.add_option("--schedule", schedule,
                  "Annealing schedule: hierarchical (partitioned: root and torso in the first half "
                  "of the layers, then the limbs) or flat (every DOF in every layer); the same "

@@ -46,6 +46,10 @@
 #include "markerless/track/observation.h"
 #include "markerless/track/tracker.h"
 
+namespace CLI {
+class App;
+}  // namespace CLI
+
 namespace markerless {
 
 struct TrackCommandOptions {
@@ -108,5 +112,10 @@ std::pair<int, int> ParseTrackFrames(const std::string& spec, int frame_count);
 // other failure (partial output, rethrown).
 TrackCommandResult RunTrackImpl(const TrackCommandOptions& options,
                                 const std::function<void(const TrackProgress&)>& progress = {});
+
+// The tracker-model flags `track` and `experiment` share: --temporal into *temporal (a
+// TemporalModelName; its value on entry is the default shown) and --sigma-translation,
+// --sigma-root, --sigma-joint into *sigma. Convert with TemporalModelFromName after parsing.
+void AddTrackerModelFlags(CLI::App* app, std::string* temporal, InitialStddevOptions* sigma);
 
 }  // namespace markerless
