@@ -527,6 +527,8 @@ TrackCommandResult RunTrackImpl(const TrackCommandOptions& options,
   return result;
 }
 
+// The sigma flags are checked by InitialStddevOptions::Check (finite, >= 0), whose message names
+// the value; CLI11's range check would print the bound as a 300-digit number.
 void AddTrackerModelFlags(CLI::App* app, std::string* temporal, InitialStddevOptions* sigma) {
   app->add_option("--temporal", *temporal,
                   "Temporal model: root (constant velocity of the root translation, zero for the "
@@ -535,15 +537,12 @@ void AddTrackerModelFlags(CLI::App* app, std::string* temporal, InitialStddevOpt
       ->capture_default_str();
   app->add_option("--sigma-translation", sigma->translation,
                   "P_0: stddev of the root translation in the first layer [m]")
-      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app->add_option("--sigma-root", sigma->root_rotation, "P_0: stddev of the root rotations [rad]")
-      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app->add_option("--sigma-joint", sigma->joint_rotation,
                   "P_0: stddev of the other joints' rotations [rad] (each capped at a quarter of "
                   "its limit range)")
-      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
 }
 

@@ -4,6 +4,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -263,6 +265,19 @@ TEST(TrackCommandTest, FramesOutOfRangeAndBadSpecs) {
   const std::string message = ErrorOf<InvalidInputError>([&] { RunTrackImpl(options); });
   ExpectContains(message, "--frames 5:99");
   ExpectContains(message, "8 frames");
+  EXPECT_FALSE(fs::exists(dir / "result"));
+}
+
+TEST(TrackCommandTest, NegativeOrNonFiniteInitialStddevIsAClearError) {
+  const fs::path dir = testing::MakeTempDir();
+  TrackCommandOptions options = FastOptions(Capture2(), dir / "result");
+  options.sigma.root_rotation = -1.0;
+  ExpectContains(ErrorOf<InvalidInputError>([&] { RunTrackImpl(options); }),
+                 "initial root rotation stddev -1 is not finite and >= 0");
+  options.sigma = {};
+  options.sigma.translation = std::numeric_limits<double>::quiet_NaN();
+  ExpectContains(ErrorOf<InvalidInputError>([&] { RunTrackImpl(options); }),
+                 "initial translation stddev nan");
   EXPECT_FALSE(fs::exists(dir / "result"));
 }
 
