@@ -22,15 +22,21 @@ if(CCACHE_PROGRAM)
 endif()
 
 add_compile_options(-Wall -Wextra -Wno-sign-compare)
+# The sanitizer options (also given to consumers of the installed package: MarkerlessConfig.cmake
+# adds the link options, the install test compiles its consumer with both).
+set(MARKERLESS_SANITIZE_COMPILE_OPTIONS)
+set(MARKERLESS_SANITIZE_LINK_OPTIONS)
 if(MARKERLESS_SANITIZE STREQUAL "address")
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  set(MARKERLESS_SANITIZE_COMPILE_OPTIONS -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  set(MARKERLESS_SANITIZE_LINK_OPTIONS -fsanitize=address,undefined)
 elseif(MARKERLESS_SANITIZE STREQUAL "thread")
-  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=thread)
+  set(MARKERLESS_SANITIZE_COMPILE_OPTIONS -fsanitize=thread -fno-omit-frame-pointer)
+  set(MARKERLESS_SANITIZE_LINK_OPTIONS -fsanitize=thread)
 elseif(NOT MARKERLESS_SANITIZE STREQUAL "")
   message(FATAL_ERROR "MARKERLESS_SANITIZE must be empty, 'address' or 'thread'")
 endif()
+add_compile_options(${MARKERLESS_SANITIZE_COMPILE_OPTIONS})
+add_link_options(${MARKERLESS_SANITIZE_LINK_OPTIONS})
 
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(MarkerlessHelpers)
@@ -44,3 +50,11 @@ if(MARKERLESS_BUILD_TESTS)
 endif()
 
 add_subdirectory(src/markerless)
+
+# `cmake --install build --prefix P`: the libraries and headers, the CMake package
+# (find_package(Markerless) with P in CMAKE_PREFIX_PATH) and bin/markerless.
+markerless_install_package()
+install(TARGETS markerless RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
+if(MARKERLESS_BUILD_TESTS)
+  add_subdirectory(tests/consumer)
+endif()

@@ -1,5 +1,9 @@
 # Third-party dependencies, all from Debian packages (scripts/install_dependencies.sh).
 # Each module links only what it needs, PRIVATE unless its headers expose the type.
+# The installed MarkerlessConfig.cmake finds the same packages (markerless_install_package):
+# MARKERLESS_FIND_ARGS_<Package> are the arguments it adds to find_dependency(<Package>).
+set(MARKERLESS_FIND_ARGS_Eigen3 3.3 NO_MODULE)
+set(MARKERLESS_FIND_ARGS_nlohmann_json 3)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
@@ -19,6 +23,7 @@ endif()
 # so the few modules we use are found directly and wrapped as imported targets.
 # `video` is linked only by the segmentation benchmark (OpenCV's MOG2, the comparison peer).
 find_path(OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
+# MarkerlessConfig.cmake.in recreates the targets that installed libraries link the same way.
 foreach(module core imgproc imgcodecs videoio calib3d video)
   find_library(OPENCV_${module}_LIBRARY NAMES opencv_${module} REQUIRED)
   add_library(opencv::${module} UNKNOWN IMPORTED)

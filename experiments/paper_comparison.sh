@@ -17,7 +17,7 @@ if [ ! -d "$MARKERLESS_DATA/cmu_asf_amc" ]; then
   exit 1
 fi
 "$build_dir/bin/markerless" experiment --out "$out" --seeds 5 \
-  --bodies makehuman:proxy741,cylinders --schedules flat,hierarchical
+  --body makehuman:proxy741,cylinders --schedules flat,hierarchical
 results="$root/docs/results"
 mkdir -p "$results"
 sheet="$(sed -n 's/^Overlay contact sheet: //p' "$out/table.md")"

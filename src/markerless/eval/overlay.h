@@ -47,7 +47,7 @@
 #include "markerless/image/image.h"
 #include "markerless/io/capture.h"
 #include "markerless/render/silhouette.h"
-#include "markerless/track/tracking_result.h"
+#include "markerless/io/tracking_result.h"
 
 namespace markerless {
 

@@ -1,8 +1,10 @@
-# The `markerless` tool: a table of commands (markerless.cc), each a thin RunX in <name>_command.cc.
+# The `markerless` tool: a table of commands (markerless.cc), each a thin RunX in <name>_command.cc
+# that maps flags (the shared ones from cli_options.h) onto a pipeline's options.
 add_library(markerless_commands STATIC
+  commands.cc
+  cli_options.cc
   version_command.cc
   convert_command.cc
-  body_commands.cc
   body_command.cc
   info_command.cc
   pose_command.cc
@@ -14,18 +16,12 @@ add_library(markerless_commands STATIC
   overlay_command.cc
   experiment_command.cc)
 target_link_libraries(markerless_commands
-  PUBLIC markerless_eval markerless_track markerless_synth markerless_segment markerless_io markerless_render markerless_camera markerless_image markerless_body
-    markerless_util
+  PUBLIC markerless_pipeline
   PRIVATE CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 
 add_executable(markerless markerless.cc)
 target_link_libraries(markerless PRIVATE markerless_commands spdlog::spdlog)
 set_target_properties(markerless PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
 
-markerless_add_test(exe convert_command_test SOURCES convert_command_test.cc LINK markerless_commands)
-markerless_add_test(exe body_commands_test SOURCES body_commands_test.cc LINK markerless_commands nlohmann_json::nlohmann_json)
-markerless_add_test(exe synth_command_test SOURCES synth_command_test.cc LINK markerless_commands)
-markerless_add_test(exe segment_command_test SOURCES segment_command_test.cc LINK markerless_commands markerless_synth_testing)
-markerless_add_test(exe eval_command_test SOURCES eval_command_test.cc LINK markerless_commands markerless_synth_testing nlohmann_json::nlohmann_json)
-markerless_add_test(exe overlay_command_test SOURCES overlay_command_test.cc LINK markerless_commands markerless_synth_testing)
-markerless_add_test(exe track_command_test SOURCES track_command_test.cc LINK markerless_commands markerless_synth_testing)
+# Flag parsing only: the shared grammar, help texts, bad flags, the overwrite rule per command.
+markerless_add_test(exe commands_test SOURCES commands_test.cc LINK markerless_commands markerless_synth_testing)

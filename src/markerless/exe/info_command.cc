@@ -3,7 +3,7 @@
 
 #include <cstdio>
 
-#include "markerless/exe/body_commands.h"
+#include "markerless/pipeline/body_tools.h"
 #include "markerless/exe/commands.h"
 
 namespace markerless {
@@ -19,7 +19,7 @@ int RunInfo(int argc, char** argv) {
   std::filesystem::path file, skeleton;
   bool json = false;
   app.add_option("file", file, "The file or folder to summarise")->required();
-  app.add_option("--skeleton", skeleton, "The ASF skeleton of an AMC motion");
+  app.add_option("--skeleton", skeleton, "Skeleton: S.asf of an M.amc file");
   app.add_flag("--json", json, "Print one JSON object instead of text");
   CLI11_PARSE(app, argc, argv);
 

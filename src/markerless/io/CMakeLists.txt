@@ -1,4 +1,5 @@
-# File formats. Depends on body, camera and image only.
+# File formats. Depends on body, camera and image only. nlohmann_json is public: json_reader.h
+# includes <nlohmann/json_fwd.hpp>.
 markerless_add_library(io
   SOURCES
     text_reader.cc
@@ -14,8 +15,9 @@ markerless_add_library(io
     toml_reader.cc
     calibration_io.cc
     capture.cc
-  PUBLIC_LINK markerless_body markerless_camera markerless_image
-  PRIVATE_LINK nlohmann_json::nlohmann_json assimp::assimp opencv::core)
+    tracking_result.cc
+  PUBLIC_LINK markerless_body markerless_camera markerless_image nlohmann_json::nlohmann_json
+  PRIVATE_LINK assimp::assimp opencv::core)
 
 markerless_add_test(io text_reader_test SOURCES text_reader_test.cc LINK markerless_io)
 markerless_add_test(io mesh_io_test SOURCES mesh_io_test.cc LINK markerless_io)
@@ -29,3 +31,4 @@ markerless_add_test(io toml_reader_test SOURCES toml_reader_test.cc LINK markerl
 markerless_add_test(io calibration_io_test SOURCES calibration_io_test.cc LINK markerless_io opencv::calib3d opencv::core)
 markerless_add_test(io capture_test SOURCES capture_test.cc LINK markerless_io)
 markerless_add_test(io json_reader_test SOURCES json_reader_test.cc LINK markerless_io nlohmann_json::nlohmann_json)
+markerless_add_test(io tracking_result_test SOURCES tracking_result_test.cc LINK markerless_io)

@@ -634,8 +634,10 @@ TEST(MeshPainter, ReusedRasterAndScratchMatchFreshOnes) {
                      k});
   }
   cases.push_back({"ring0 flat", cases[0].camera, 0, false});
+  // Aimed at the body it draws (pose 1's root may stand up to 0.5 m from pose 0's).
+  const Eigen::Vector3d centre1 = Centroid(bodies[1]);
   cases.push_back({"close", MakeLookAtCamera("close", 320, 240, kPi / 2,
-                                             centre + Eigen::Vector3d(0.15, 0.2, 0.25), centre,
+                                             centre1 + Eigen::Vector3d(0.15, 0.2, 0.25), centre1,
                                              {0, 1, 0}), 1});
   cases.push_back({"inside", MakeLookAtCamera("inside", 200, 150, kPi / 2, centre,
                                               centre + Eigen::Vector3d(0.1, 0.2, 1), {0, 1, 0}),

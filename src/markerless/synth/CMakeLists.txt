@@ -20,5 +20,6 @@ if(MARKERLESS_BUILD_TESTS)
   markerless_add_library(synth_testing
     SOURCES synth_testing.cc
     PUBLIC_LINK markerless_synth markerless_body markerless_camera markerless_util
-    PRIVATE_LINK fmt::fmt)
+    PRIVATE_LINK fmt::fmt
+    TESTING)
 endif()

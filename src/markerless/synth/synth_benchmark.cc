@@ -11,7 +11,7 @@
 #include "markerless/body/humanoid.h"
 #include "markerless/body/skinning.h"
 #include "markerless/camera/rig.h"
-#include "markerless/render/silhouette.h"
+#include "markerless/image/bit_mask.h"
 #include "markerless/synth/actor_renderer.h"
 #include "markerless/synth/backdrop.h"
 #include "markerless/util/random.h"

@@ -1,5 +1,5 @@
 # Tracking: per-frame observations (masks at the tracking resolution, edge distance transforms),
-# the silhouette + contour energy, the annealed particle filter and the tracking-result folder.
+# the silhouette + contour energy and the annealed particle filter (the result folder is io/tracking_result.h).
 # No OpenCV here (headers or sources): masks arrive as BitMask / GrayImage.
 markerless_add_library(track
   SOURCES
@@ -7,12 +7,11 @@ markerless_add_library(track
     observation.cc
     energy.cc
     annealing.cc
+    part_diagnostics.cc
     tracker.cc
-    tracking_result.cc
-  PUBLIC_LINK markerless_io markerless_render markerless_camera markerless_body markerless_image
+  PUBLIC_LINK markerless_render markerless_camera markerless_body markerless_image
     markerless_util
   PRIVATE_LINK TBB::tbb spdlog::spdlog nlohmann_json::nlohmann_json)
-markerless_add_test(track tracking_result_test SOURCES tracking_result_test.cc LINK markerless_track)
 markerless_add_test(track annealing_test SOURCES annealing_test.cc LINK markerless_track)
 
 markerless_add_test(track distance_transform_test SOURCES distance_transform_test.cc LINK markerless_track markerless_allocation_counter)
@@ -20,4 +19,5 @@ markerless_add_test(track observation_test SOURCES observation_test.cc LINK mark
 markerless_add_test(track energy_test SOURCES energy_test.cc LINK markerless_track markerless_allocation_counter)
 markerless_add_benchmark(track energy_benchmark SOURCES energy_benchmark.cc LINK markerless_track markerless_io)
 markerless_add_test(track tracker_test SOURCES tracker_test.cc LINK markerless_track)
-markerless_add_benchmark(track tracker_benchmark SOURCES tracker_benchmark.cc LINK markerless_track)
+markerless_add_benchmark(track tracker_benchmark SOURCES tracker_benchmark.cc LINK markerless_track markerless_io)
+markerless_add_test(track part_diagnostics_test SOURCES part_diagnostics_test.cc LINK markerless_track)

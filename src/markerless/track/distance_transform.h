@@ -9,7 +9,7 @@
 
 #include <vector>
 
-#include "markerless/render/silhouette.h"
+#include "markerless/image/bit_mask.h"
 
 namespace markerless {
 

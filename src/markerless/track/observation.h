@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "markerless/camera/camera.h"
+#include "markerless/image/bit_mask.h"
 #include "markerless/image/image.h"
-#include "markerless/render/silhouette.h"
 #include "markerless/track/distance_transform.h"
 
 namespace markerless {

@@ -10,6 +10,7 @@
 #include "markerless/body/humanoid.h"
 #include "markerless/body/skinning.h"
 #include "markerless/camera/rig.h"
+#include "markerless/render/silhouette.h"
 #include "markerless/util/allocation_counter.h"
 #include "markerless/util/error.h"
 #include "markerless/util/random.h"

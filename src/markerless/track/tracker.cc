@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <numbers>
 #include <optional>
@@ -36,6 +37,13 @@ constexpr int kHistory = 15;                   // frames in the lost-tracking ru
 constexpr int kMinHistory = 5;
 constexpr int kHeadings = 24;                  // InitialiseStanding heading grid
 constexpr int kStandingRefinePasses = 1;
+// Recovery searches draw from layer slots 2048 + 16 attempt + layer (above kMaxLayers); the
+// resampling offset of a search layer from particle slot kSearchResampleSlot.
+constexpr int kRecoveryLayerBase = 2048;
+constexpr int kRecoveryLayersPerAttempt = 16;
+constexpr int kHeadingAttempt = kNumTrackedParts;  // attempts 1..4: limbs (TrackedPart), 5: heading
+constexpr int kSearchResampleSlot = (1 << 20) - 1;
+constexpr int kMaxSearchCandidates = (1 << 20) - 2;
 
 using ParticleMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
@@ -120,6 +128,43 @@ bool AnnealingOptions::Check(std::string* why) const {
       return fail(fmt::format("initial stddev {} of DOF {} must be finite and >= 0",
                               initial_stddev[i], i));
   if (threads < 0) return fail(fmt::format("threads {} must be >= 0", threads));
+  if (!std::isfinite(velocity_noise_gain) || velocity_noise_gain < 0)
+    return fail(fmt::format("velocity noise gain {} must be finite and >= 0", velocity_noise_gain));
+  if (!recovery.Check(why)) return false;
+  return true;
+}
+
+std::string RobustnessSettings(const AnnealingOptions& options) {
+  const RecoveryOptions& r = options.recovery;
+  if (!r.enabled) return fmt::format("velocity_noise={}; recovery=off", options.velocity_noise_gain);
+  return fmt::format(
+      "velocity_noise={}; recovery=on attempts={} candidates={} refine_layers={} spread={} "
+      "min_gain={} heading={} retry_frames={} part_threshold={} unexplained_threshold={} "
+      "min_part_pixels={}",
+      options.velocity_noise_gain, r.max_attempts, r.candidates, r.refine_layers, r.spread,
+      r.min_gain, r.heading ? 1 : 0, r.retry_frames, r.diagnostics.off_threshold,
+      r.diagnostics.unexplained_threshold, r.diagnostics.min_part_pixels);
+}
+
+bool RecoveryOptions::Check(std::string* why) const {
+  const auto fail = [&](std::string text) {
+    if (why) *why = std::move(text);
+    return false;
+  };
+  if (!diagnostics.Check(why)) return false;
+  if (candidates < 0 || candidates > kMaxSearchCandidates)
+    return fail(fmt::format("recovery candidates {} outside [0, {}]", candidates,
+                            kMaxSearchCandidates));
+  if (refine_layers < 1 || refine_layers >= kRecoveryLayersPerAttempt)
+    return fail(fmt::format("recovery refine layers {} outside [1, {}]", refine_layers,
+                            kRecoveryLayersPerAttempt - 1));
+  if (!std::isfinite(spread) || spread <= 0)
+    return fail(fmt::format("recovery spread {} must be finite and > 0", spread));
+  if (!std::isfinite(min_gain) || min_gain < 0)
+    return fail(fmt::format("recovery min_gain {} must be finite and >= 0", min_gain));
+  if (max_attempts < 0 || max_attempts > 4)
+    return fail(fmt::format("recovery max_attempts {} outside [0, 4]", max_attempts));
+  if (retry_frames < 0) return fail(fmt::format("recovery retry_frames {} must be >= 0", retry_frames));
   return true;
 }
 
@@ -175,7 +220,7 @@ struct AnnealedParticleFilter::Impl {
       double value = source(parent, d);
       if (velocity) value += (*velocity)[d];
       if (stage == 0 || dof_stage[d] == stage)
-        value += scale * options.initial_stddev[d] * random.Normal();
+        value += scale * frame_stddev[d] * random.Normal();
       current(i, d) = Constrain(info[d], value);
     }
   }
@@ -185,6 +230,25 @@ struct AnnealedParticleFilter::Impl {
   void Anneal(const FrameObservations& obs, int frame, const Eigen::VectorXd* velocity,
               FrameEstimate* estimate);
   void ComputeEstimate(const FrameObservations& obs, FrameEstimate* estimate);
+  // Energies of the first `rows` rows of `set` (parallel, per-thread scratch).
+  void EvaluateRows(const FrameObservations& obs, const ParticleMatrix& set, int rows,
+                    std::vector<double>* out);
+  struct SearchResult {
+    Eigen::VectorXd state;
+    double energy = kInf;
+    int evaluations = 0;
+  };
+  // A recovery search (tracker.h file comment): K candidates from draw(i, random, row), then
+  // refine_layers annealing layers perturbing the DOFs with stddev refine_stddev[d] > 0.
+  SearchResult Search(const FrameObservations& obs, int frame, int attempt,
+                      const Eigen::VectorXd& refine_stddev,
+                      const std::function<void(int, RandomStream&, Eigen::Ref<Eigen::RowVectorXd>)>&
+                          draw);
+  SearchResult SearchLimb(const FrameObservations& obs, int frame, int part,
+                          const Eigen::VectorXd& base);
+  SearchResult SearchHeading(const FrameObservations& obs, int frame, const Eigen::VectorXd& base);
+  // Diagnoses `state`, and (recovery enabled) searches suspect parts; updates *estimate.
+  void Recover(const FrameObservations& obs, int frame, bool lost, FrameEstimate* estimate);
   double EnergyOfState(const FrameObservations& obs, const Eigen::VectorXd& state,
                        EnergyTerms* terms) {
     layout.FrameFromState(state, &serial_frame);
@@ -203,6 +267,16 @@ struct AnnealedParticleFilter::Impl {
   std::vector<DofInfo> info;
   std::vector<RotationGroup> groups;
   std::vector<int> dof_stage;  // 1 or 2 per DOF
+  Eigen::VectorXd frame_stddev;  // first-layer stddev of the frame being tracked (adaptive)
+  Eigen::VectorXd stddev_cap;    // its per-DOF cap
+  BodyPartition partition;
+  std::unique_ptr<PartDiagnoser> diagnoser;
+  int root_joint_child = -1;     // a spine/neck joint defining the spine axis with the root
+  std::array<int, kNumTrackedParts + 1> retry_after{};  // tracked-frame count before the next try
+  int tracked_frames = 0;
+  ParticleMatrix search, search_parent;
+  std::vector<double> search_energies, search_weights;
+  std::vector<int> search_indices;
 
   bool initialised = false;
   ParticleMatrix particles;  // the resampled set the next frame starts from
@@ -355,6 +429,219 @@ void AnnealedParticleFilter::Impl::ComputeEstimate(const FrameObservations& obs,
   estimate->energy = EnergyOfState(obs, state, &estimate->terms);
 }
 
+void AnnealedParticleFilter::Impl::EvaluateRows(const FrameObservations& obs,
+                                                const ParticleMatrix& set, int rows,
+                                                std::vector<double>* out) {
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, rows, 2), [&](const tbb::blocked_range<int>& r) {
+      ThreadScratch& local = scratch.local();
+      for (int i = r.begin(); i < r.end(); ++i) {
+        layout.FrameFromState(set.row(i).transpose(), &local.frame);
+        (*out)[i] = energy.Evaluate(obs, local.frame, &local.energy);
+      }
+    });
+  });
+}
+
+AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::Search(
+    const FrameObservations& obs, int frame, int attempt, const Eigen::VectorXd& refine_stddev,
+    const std::function<void(int, RandomStream&, Eigen::Ref<Eigen::RowVectorXd>)>& draw) {
+  const RecoveryOptions& recovery = options.recovery;
+  const int n = options.particles, dofs = layout.Size();
+  const int k = recovery.candidates > 0 ? recovery.candidates : 2 * n;
+  const int layer_base = kRecoveryLayerBase + kRecoveryLayersPerAttempt * attempt;
+  SearchResult result;
+  search.resize(std::max(k, n), dofs);
+  search_parent.resize(std::max(k, n), dofs);
+  search_energies.resize(std::max(k, n));
+  search_weights.resize(std::max(k, n));
+  search_indices.resize(n);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, k, 8), [&](const tbb::blocked_range<int>& r) {
+      for (int i = r.begin(); i < r.end(); ++i) {
+        RandomStream random(options.seed, StreamId(frame, layer_base, i));
+        Eigen::RowVectorXd row = search.row(i);
+        draw(i, random, row);
+        search.row(i) = row;
+      }
+    });
+  });
+  int rows = k;
+  const auto keep_best = [&] {
+    EvaluateRows(obs, search, rows, &search_energies);
+    result.evaluations += rows;
+    for (int i = 0; i < rows; ++i)
+      if (search_energies[i] < result.energy) {
+        result.energy = search_energies[i];
+        result.state = search.row(i).transpose();
+      }
+  };
+  keep_best();
+  for (int layer = 1; layer <= recovery.refine_layers; ++layer) {
+    const std::span<const double> energies(search_energies.data(), rows);
+    const std::span<double> weights(search_weights.data(), rows);
+    AnnealingWeights(energies, SolveAnnealingExponent(energies, options.survival_rate), weights);
+    RandomStream resample(options.seed, StreamId(frame, layer_base + layer, kSearchResampleSlot));
+    SystematicResample(weights, resample.Uniform(), search_indices);
+    search_parent.topRows(rows) = search.topRows(rows);
+    const double scale = std::pow(options.survival_rate, 0.5 * (layer - 1));
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<int>(0, n, 8), [&](const tbb::blocked_range<int>& r) {
+        for (int i = r.begin(); i < r.end(); ++i) {
+          RandomStream random(options.seed, StreamId(frame, layer_base + layer, i));
+          for (int d = 0; d < dofs; ++d) {
+            double value = search_parent(search_indices[i], d);
+            if (refine_stddev[d] > 0) value += scale * refine_stddev[d] * random.Normal();
+            search(i, d) = Constrain(info[d], value);
+          }
+        }
+      });
+    });
+    rows = n;
+    keep_best();
+  }
+  return result;
+}
+
+AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::SearchLimb(
+    const FrameObservations& obs, int frame, int part, const Eigen::VectorXd& base) {
+  const int dofs = layout.Size();
+  const double spread = options.recovery.spread;
+  Eigen::VectorXd refine = Eigen::VectorXd::Zero(dofs);
+  for (int d = 0; d < dofs; ++d)
+    if (partition.dof_part[d] == part) refine[d] = 0.5 * std::min(spread, stddev_cap[d] * 2.0);
+  const int k = options.recovery.candidates > 0 ? options.recovery.candidates
+                                                : 2 * options.particles;
+  return Search(obs, frame, part, refine,
+                [&](int i, RandomStream& random, Eigen::Ref<Eigen::RowVectorXd> row) {
+                  row = base.transpose();
+                  if (i == 0) return;  // the estimate itself
+                  const bool uniform = i < k / 2;
+                  for (int d = 0; d < dofs; ++d) {
+                    if (partition.dof_part[d] != part) continue;
+                    const DofInfo& dof = info[d];
+                    if (uniform && dof.kind == DofKind::kCircular) {
+                      row[d] = random.Uniform(-kPi, kPi);
+                    } else if (uniform && std::isfinite(dof.low) && std::isfinite(dof.high)) {
+                      row[d] = random.Uniform(dof.low, dof.high);
+                    } else {
+                      row[d] = Constrain(dof, base[d] + spread * random.Normal());
+                    }
+                  }
+                });
+}
+
+AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::SearchHeading(
+    const FrameObservations& obs, int frame, const Eigen::VectorXd& base) {
+  SearchResult none;
+  const RotationGroup* root_rotation = nullptr;
+  for (const RotationGroup& group : groups)
+    if (group.joint == 0) root_rotation = &group;
+  if (!root_rotation || root_joint_child < 0) return none;
+  const Skeleton& skeleton = model.skeleton();
+  const int dofs = layout.Size();
+  // Spine axis in the world at the estimate: root -> the spine/neck joint.
+  layout.FrameFromState(base, &serial_frame);
+  JointTransforms world_from_joint;
+  ComputeJointTransforms(skeleton, serial_frame, &world_from_joint);
+  const Eigen::Vector3d axis_vector =
+      world_from_joint[root_joint_child].translation() - world_from_joint[0].translation();
+  if (axis_vector.norm() < 1e-6) return none;
+  const Eigen::Vector3d axis = axis_vector.normalized();
+  // world_from_root' = H world_from_root about the root's origin: R(q') = rest^T H rest R(q).
+  const Eigen::Matrix3d rest = skeleton.joint(0).parent_from_joint_rest;
+  const Eigen::Vector3d q0(base[root_rotation->dof[0]], base[root_rotation->dof[1]],
+                           base[root_rotation->dof[2]]);
+  const Eigen::Matrix3d r0 = RotationFromEuler(q0, root_rotation->order);
+  std::array<Eigen::VectorXd, 3> hypotheses;
+  const std::array<double, 3> angles = {kPi, 0.5 * kPi, -0.5 * kPi};
+  for (int h = 0; h < 3; ++h) {
+    const Eigen::Matrix3d turn = Eigen::AngleAxisd(angles[h], axis).toRotationMatrix();
+    const Eigen::Vector3d q = EulerFromRotation(rest.transpose() * turn * rest * r0,
+                                                root_rotation->order);
+    hypotheses[h] = base;
+    for (int k = 0; k < 3; ++k)
+      hypotheses[h][root_rotation->dof[k]] = Constrain(info[root_rotation->dof[k]], q[k]);
+  }
+  Eigen::VectorXd refine(dofs);
+  for (int d = 0; d < dofs; ++d) refine[d] = 2.0 * options.initial_stddev[d];
+  return Search(obs, frame, kHeadingAttempt, refine,
+                [&](int i, RandomStream& random, Eigen::Ref<Eigen::RowVectorXd> row) {
+                  const Eigen::VectorXd& hypothesis = hypotheses[i % 3];
+                  row = hypothesis.transpose();
+                  if (i < 3) return;
+                  for (int d = 0; d < dofs; ++d)
+                    row[d] = Constrain(info[d], hypothesis[d] + refine[d] * random.Normal());
+                });
+}
+
+void AnnealedParticleFilter::Impl::Recover(const FrameObservations& obs, int frame, bool lost,
+                                           FrameEstimate* estimate) {
+  const RecoveryOptions& recovery = options.recovery;
+  const auto diagnose = [&] {
+    layout.FrameFromState(estimate->state, &serial_frame);
+    estimate->diagnostics = diagnoser->Diagnose(obs, serial_frame);
+  };
+  diagnose();
+  const PartDiagnostics& diagnosis = estimate->diagnostics;
+  const Eigen::VectorXd before = estimate->state;
+  std::string recovered;
+  const auto accept = [&](const SearchResult& found, const char* what) {
+    estimate->state = found.state;
+    estimate->energy = EnergyOfState(obs, found.state, &estimate->terms);
+    ++estimate->evaluations;
+    ++estimate->recovery_evaluations;
+    if (found.energy < estimate->best_energy) {
+      estimate->best_energy = found.energy;
+      estimate->best_state = found.state;
+    }
+    if (!recovered.empty()) recovered += '+';
+    recovered += what;
+  };
+  const auto attempt = [&](int slot, const SearchResult& found, const char* what) {
+    estimate->evaluations += found.evaluations;
+    estimate->recovery_evaluations += found.evaluations;
+    if (found.state.size() > 0 && found.energy < estimate->energy - recovery.min_gain) {
+      accept(found, what);
+      return true;
+    }
+    retry_after[slot] = tracked_frames + recovery.retry_frames;
+    return false;
+  };
+  // Heading first: a body turned by 180 degrees matches the silhouettes nearly as well (opposite
+  // views see mirrored outlines) until a knee or elbow has to bend against its limit, so any
+  // suspect part is a reason to look.
+  if (recovery.heading && (diagnosis.AnySuspect() || lost) &&
+      tracked_frames >= retry_after[kHeadingAttempt])
+    attempt(kHeadingAttempt, SearchHeading(obs, frame, estimate->state), "heading");
+  // Limbs: the suspect ones, then (foreground unexplained or lost) the others, worst first.
+  std::vector<std::pair<double, int>> order;
+  for (int p = 1; p < kNumTrackedParts; ++p) {
+    if (!partition.found[p] || tracked_frames < retry_after[p]) continue;
+    const double off = std::isnan(diagnosis.off_silhouette[p]) ? 1.0 : diagnosis.off_silhouette[p];
+    if (diagnosis.suspect[p])
+      order.emplace_back(2.0 + off, p);  // suspects before the rest
+    else if (diagnosis.missing_part || lost)
+      order.emplace_back(off, p);
+  }
+  std::sort(order.begin(), order.end(), std::greater<>());
+  const int attempts = std::min<int>(recovery.max_attempts, static_cast<int>(order.size()));
+  for (int a = 0; a < attempts; ++a) {
+    const int part = order[a].second;
+    attempt(part, SearchLimb(obs, frame, part, estimate->state),
+            TrackedPartName(static_cast<TrackedPart>(part)));
+  }
+  if (recovered.empty()) return;
+  estimate->recovered = recovered;
+  diagnose();
+  // Every particle moves to the recovered estimate; the older estimate is shifted by the same
+  // change so the velocity (root translation) is kept.
+  const Eigen::VectorXd change = estimate->state - before;
+  for (int i = 0; i < options.particles; ++i) particles.row(i) = estimate->state.transpose();
+  if (!estimates.empty()) estimates.back() = estimate->state;
+  if (estimates.size() == 2) estimates.front() += change;
+}
+
 AnnealedParticleFilter::AnnealedParticleFilter(const BodyModel& body,
                                                const AnnealingOptions& options,
                                                const EnergyOptions& energy) {
@@ -426,6 +713,23 @@ AnnealedParticleFilter::AnnealedParticleFilter(const BodyModel& body,
                      "limbs (limb DOFs found: {})",
                      dofs, body.name, stage2);
 
+  // Adaptive-noise caps: a quarter of the limit range, else 0.5 rad / 0.1 m.
+  s.stddev_cap.resize(dofs);
+  for (int d = 0; d < dofs; ++d) {
+    const double range = s.info[d].high - s.info[d].low;
+    s.stddev_cap[d] = std::isfinite(range) ? 0.25 * range : (s.info[d].rotation ? 0.5 : 0.1);
+    s.stddev_cap[d] = std::max(s.stddev_cap[d], s.options.initial_stddev[d]);
+  }
+  s.frame_stddev = s.options.initial_stddev;
+  s.partition = MakeBodyPartition(s.model, s.layout, s.energy.render_triangles());
+  s.diagnoser = std::make_unique<PartDiagnoser>(s.model, s.partition, s.energy.render_triangles(),
+                                                s.options.recovery.diagnostics);
+  for (const char* name : {"skullbase", "vc4", "vc7", "vt6", "vl1"})
+    if (const std::optional<int> j = FindJointByCanonicalName(skeleton, name)) {
+      s.root_joint_child = *j;
+      break;
+    }
+
   const int n = s.options.particles;
   s.particles.resize(n, dofs);
   s.current.resize(n, dofs);
@@ -462,6 +766,9 @@ void AnnealedParticleFilter::Initialise(const Eigen::VectorXd& state) {
   s.estimates.clear();
   s.history.clear();
   s.consecutive_lost = 0;
+  s.retry_after.fill(0);
+  s.tracked_frames = 0;
+  s.frame_stddev = s.options.initial_stddev;
   s.initialised = true;
 }
 
@@ -481,13 +788,30 @@ FrameEstimate AnnealedParticleFilter::Track(const FrameObservations& observation
   // Velocity v = x_{t-1} - x_{t-2} (angle differences wrapped for circular DOFs); root velocity:
   // only the root translation's entries, the others 0.
   std::optional<Eigen::VectorXd> velocity;
-  if (s.options.temporal != TemporalModel::kZeroVelocity && s.estimates.size() == 2) {
-    velocity = s.estimates[1] - s.estimates[0];
-    for (int d = 0; d < s.layout.Size(); ++d) {
-      if (s.info[d].kind == DofKind::kCircular) (*velocity)[d] = WrapAngle((*velocity)[d]);
+  s.frame_stddev = s.options.initial_stddev;
+  if (s.estimates.size() == 2) {
+    Eigen::VectorXd step = s.estimates[1] - s.estimates[0];
+    for (int d = 0; d < s.layout.Size(); ++d)
+      if (s.info[d].kind == DofKind::kCircular) step[d] = WrapAngle(step[d]);
+    // Adaptive first-layer stddev: max(sigma_0, g |v|), capped, for the DOFs whose motion the
+    // temporal model does not predict.
+    const auto predicted = [&](int d) {
       const bool root_translation = s.layout.dofs[d].joint == 0 && !s.info[d].rotation;
-      if (s.options.temporal == TemporalModel::kRootVelocity && !root_translation)
-        (*velocity)[d] = 0.0;
+      return s.options.temporal == TemporalModel::kConstantVelocity ||
+             (s.options.temporal == TemporalModel::kRootVelocity && root_translation);
+    };
+    if (s.options.velocity_noise_gain > 0)
+      for (int d = 0; d < s.layout.Size(); ++d)
+        if (!predicted(d)) s.frame_stddev[d] = std::min(
+            s.stddev_cap[d],
+            std::max(s.options.initial_stddev[d], s.options.velocity_noise_gain * std::abs(step[d])));
+    if (s.options.temporal != TemporalModel::kZeroVelocity) {
+      velocity = step;
+      for (int d = 0; d < s.layout.Size(); ++d) {
+        const bool root_translation = s.layout.dofs[d].joint == 0 && !s.info[d].rotation;
+        if (s.options.temporal == TemporalModel::kRootVelocity && !root_translation)
+          (*velocity)[d] = 0.0;
+      }
     }
   }
 
@@ -499,13 +823,20 @@ FrameEstimate AnnealedParticleFilter::Track(const FrameObservations& observation
   s.estimates.push_back(estimate.state);
 
   // Lost tracking: E > 2 median and E > median + 0.1 over the recent non-lost frames.
-  if (static_cast<int>(s.history.size()) >= kMinHistory) {
+  const auto is_lost = [&](double energy) {
+    if (static_cast<int>(s.history.size()) < kMinHistory) return false;
     std::vector<double> sorted = s.history;
     std::sort(sorted.begin(), sorted.end());
     const std::size_t h = sorted.size();
     const double median = h % 2 ? sorted[h / 2] : 0.5 * (sorted[h / 2 - 1] + sorted[h / 2]);
-    estimate.lost = estimate.energy > 2.0 * median && estimate.energy > median + 0.1;
+    return energy > 2.0 * median && energy > median + 0.1;
+  };
+  estimate.lost = is_lost(estimate.energy);
+  if (s.options.recovery.enabled) {
+    s.Recover(observations, frame_index, estimate.lost, &estimate);
+    if (!estimate.recovered.empty()) estimate.lost = is_lost(estimate.energy);
   }
+  ++s.tracked_frames;
   if (estimate.lost) {
     spdlog::warn("frame {}: tracking lost? energy {:.4f} far above its running level", frame_index,
                  estimate.energy);

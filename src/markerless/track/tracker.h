@@ -16,7 +16,8 @@
 // "circular" rotation DOFs (unbounded, or limits spanning the whole circle, like the root's
 // [-pi, pi]) are wrapped to (-pi, pi] instead.
 //
-// Randomness: particle i of layer m in frame t draws only from RandomStream(seed, id(t, m, i)),
+// Randomness: particle i of layer m in frame t draws only from RandomStream(seed, id(t, m, i))
+// (a fresh stream per particle and layer: setting one up costs nothing, util/random.h),
 // and each resampling offset from its own stream id(t, m, N) — so particles are independent of
 // thread scheduling and the results are byte-identical for any thread count. Energies are
 // computed in parallel (oneTBB, `threads` workers, one EnergyScratch per thread); sums over
@@ -35,6 +36,29 @@
 // least 5 such frames are needed before anything is flagged. Lost frames do not enter the
 // history, so the flag persists until the energy returns to its running level, or for at most 15
 // frames in a row: then the history restarts and the new level becomes the running level.
+//
+// Adaptive proposals (AnnealingOptions::velocity_noise_gain = g > 0): the first layer of each
+// stage perturbs DOF d with stddev max(sigma_0,d, g |v_d|), v = x_{t-1} - x_{t-2} of DOF d (angle
+// differences wrapped), capped at a quarter of the DOF's limit range (0.5 rad / 0.1 m where
+// unbounded), for every DOF whose motion the temporal model does not predict (all but the root
+// translation by default); later layers shrink it by alpha as before. A limb that moved fast in the last frame
+// gets proposals wide enough to follow it; one at rest keeps the narrow sigma_0.
+//
+// Failure detection and recovery (RecoveryOptions, part_diagnostics.h): after the annealing the
+// estimate is diagnosed part by part. Each suspect limb (or, when foreground is left unexplained
+// or the frame is lost, every limb, worst first), up to max_attempts per frame, gets a wide
+// search: K candidates = the estimate with that limb's DOFs redrawn (half uniformly within the
+// limits, half N(estimate, spread^2) reflected into them), then refine_layers annealing layers of
+// N particles over the limb's DOFs alone (survival rate alpha, stddev spread/2 shrinking by
+// sqrt(alpha)); the best particle replaces the estimate when its energy is lower by more than
+// min_gain. When the torso is suspect or the frame is lost, the heading is searched too: the body
+// turned by 180 degrees (and +-90) about its spine axis through the root, each refined by
+// refine_layers flat layers over every DOF. A recovered estimate replaces every particle (and
+// the velocity history is shifted by the same change, so the root velocity is kept). A part
+// whose search found nothing better is not searched again for retry_frames frames. Recovery
+// draws come from their own stream ids (layers 2048 + 16 attempt + layer), so results stay
+// identical for any thread count; each search costs (K + refine_layers N) evaluations, counted
+// in FrameEstimate::evaluations (about 3 frames' worth at the defaults for two attempts).
 #pragma once
 
 #include <Eigen/Core>
@@ -48,6 +72,7 @@
 #include "markerless/body/dof_layout.h"
 #include "markerless/track/energy.h"
 #include "markerless/track/observation.h"
+#include "markerless/track/part_diagnostics.h"
 
 namespace markerless {
 
@@ -64,9 +89,28 @@ struct InitialStddevOptions {
   bool Check(std::string* why = nullptr) const;  // all finite and >= 0
 };
 
+// The adaptive-proposal and recovery settings in one line (recorded with results so that runs
+// made with other settings are told apart), e.g. "velocity_noise=1; recovery=on ...".
+struct AnnealingOptions;
+std::string RobustnessSettings(const AnnealingOptions& options);
+
 // "zero" / "constant" / "root", and back (InvalidInputError naming any other name).
 const char* TemporalModelName(TemporalModel model);
 TemporalModel TemporalModelFromName(const std::string& name);
+
+// Failure detection and recovery (file comment).
+struct RecoveryOptions {
+  bool enabled = true;                  // diagnose every estimate and search suspect parts
+  PartDiagnosticsOptions diagnostics;   // when a part is suspect
+  int candidates = 0;                   // K candidates per search (0: 2 N)
+  int refine_layers = 3;                // annealing layers after the draw (>= 1)
+  double spread = 0.6;                  // stddev of the Gaussian half of the draw [rad or m]
+  double min_gain = 0.004;              // accept when E drops by more than this (>= 0)
+  int max_attempts = 2;                 // limb searches per frame (0..4)
+  bool heading = true;                  // also search the heading (torso suspect or lost)
+  int retry_frames = 8;                 // frames before a part whose search failed is tried again
+  bool Check(std::string* why = nullptr) const;
+};
 
 struct AnnealingOptions {
   int particles = 200;             // N (>= 1)
@@ -77,6 +121,8 @@ struct AnnealingOptions {
   TemporalModel temporal = TemporalModel::kRootVelocity;
   bool hierarchical = true;        // partitioned annealing (file comment), same total evaluations;
                                    // false: the flat schedule (every DOF in every layer)
+  double velocity_noise_gain = 1.0;  // g of the adaptive first-layer stddev (>= 0; 0: sigma_0 only)
+  RecoveryOptions recovery;          // failure detection and recovery
   std::uint64_t seed = 1;          // every random draw derives from it
   int threads = 0;                 // worker threads (>= 0); 0: all cores; results identical for any
   bool Check(std::string* why = nullptr) const;
@@ -122,6 +168,11 @@ struct FrameEstimate {
   double weight_seconds = 0;     // lambda solve, weights, statistics, resampling (serial)
   double estimate_seconds = 0;   // weighted mean + its energy (serial)
   bool lost = false;            // energy jumped far above its running level (file comment)
+  // Per-part diagnosis of the (final) estimate; empty (NaN) when recovery is disabled.
+  PartDiagnostics diagnostics;
+  // What recovery re-found this frame: body part names and/or "heading", joined by '+'; "".
+  std::string recovered;
+  int recovery_evaluations = 0;  // of `evaluations`, those spent by recovery searches
 };
 
 class AnnealedParticleFilter {

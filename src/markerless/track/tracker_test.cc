@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cmath>
+#include <algorithm>
 #include <cstring>
 #include <limits>
 #include <map>
@@ -11,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -130,13 +132,17 @@ TEST(AnnealedParticleFilter, TracksAWalkFromTheTruth) {
   EXPECT_LT(result.max_error, 0.080);
   for (const FrameEstimate& e : result.estimates) {
     EXPECT_FALSE(e.lost) << "frame " << e.frame;
-    EXPECT_EQ(e.evaluations, 100 * 6 + 1);
+    EXPECT_EQ(e.evaluations - e.recovery_evaluations, 100 * 6 + 1);
     ASSERT_EQ(e.layers.size(), 6u);
     for (const LayerStats& layer : e.layers) {
       EXPECT_NEAR(layer.ess, 50.0, 1e-3);  // survival rate 0.5 of 100
       EXPECT_GE(layer.mean_energy, layer.min_energy);
     }
-    EXPECT_EQ(e.best_energy, e.layers.back().min_energy);  // the best particle of the last layer
+    // The best particle of the last layer, unless a recovery search found a better state.
+    if (e.recovered.empty())
+      EXPECT_EQ(e.best_energy, e.layers.back().min_energy);
+    else
+      EXPECT_LE(e.best_energy, e.layers.back().min_energy);
     EXPECT_GT(e.energy, 0.0);
     EXPECT_LT(e.energy, 0.5);
     EXPECT_NEAR(e.terms.total, e.energy, 1e-12);
@@ -172,6 +178,8 @@ TEST(AnnealedParticleFilter, RootVelocityMovesOnlyTheRootTranslationOn) {
     options.hierarchical = false;
     options.temporal = model;
     options.threads = 1;
+    options.velocity_noise_gain = 0;   // the same noise on both paths
+    options.recovery.enabled = false;  // no search moves the single particle
     AnnealedParticleFilter filter(scene.body, options);
     filter.Initialise(start);
     for (int f = 1; f <= 4; ++f) paths[model].push_back(filter.Track(obs, f).state);
@@ -215,7 +223,8 @@ TEST(AnnealedParticleFilter, FlatScheduleTracksWithTheSameEvaluations) {
   std::printf("flat: mean %.1f mm, max %.1f mm\n", 1e3 * result.mean_error,
               1e3 * result.max_error);
   EXPECT_LT(result.mean_error, 0.060);
-  for (const FrameEstimate& e : result.estimates) EXPECT_EQ(e.evaluations, 150 * 8 + 1);
+  for (const FrameEstimate& e : result.estimates)
+    EXPECT_EQ(e.evaluations - e.recovery_evaluations, 150 * 8 + 1);
   // Root and spine/neck DOFs are stage 1, limbs stage 2.
   Scene& scene = SharedScene();
   AnnealedParticleFilter filter(scene.body, options);
@@ -299,6 +308,109 @@ TEST(AnnealedParticleFilter, SameResultsForOneAndTwoThreads) {
     const SequenceResult other = TrackSequence(motion, options, 4);
     EXPECT_NE(other.estimates.back().state, results[0].estimates.back().state);
   }
+}
+
+// Recovery: the state is put wrong at frame 10 (the heading turned by 180 degrees, or one limb
+// moved to another plausible pose); the diagnosis names the part and the search brings the error
+// back under 50 mm (the last 5 of the 30 frames tracked from the wrong state).
+struct Corruption {
+  const char* name;
+  const char* joint;  // canonical root joint of the limb moved ("" = the heading)
+  const char* end;    // the limb's end joint
+  double delta;       // [rad] about the root channel that moves the end the most
+};
+
+struct CorruptionResult {
+  double first_error = 0;  // [m] at the first frame tracked from the wrong state
+  double final_error = 0;  // [m] mean over the last 5 of 30 frames
+  std::string recovered;   // what recovery reported, frame by frame
+};
+
+CorruptionResult TrackWithCorruption(const Corruption& corruption) {
+  Scene& scene = SharedScene();
+  const Motion motion = Walk(0.7);
+  AnnealingOptions options = SmallOptions();
+  AnnealedParticleFilter filter(scene.body, options);
+  filter.Initialise(scene.TrueState(motion.Frame(0)));
+  Eigen::VectorXd state;
+  for (int f = 1; f <= 10; ++f) state = filter.Track(scene.Observe(motion.Frame(f)), f).state;
+  Eigen::VectorXd frame = scene.body.layout.FrameFromState(state);
+  const Skeleton& skeleton = scene.body.skeleton;
+  if (std::string(corruption.joint).empty()) {
+    // Heading + pi: the root turns about the vertical (the humanoid's Y up) through the root.
+    const Eigen::Matrix3d r = JointMotionRotation(skeleton.joint(0), &frame[0]);
+    const Eigen::Matrix3d rest = skeleton.joint(0).parent_from_joint_rest;
+    const Eigen::Matrix3d turned = rest.transpose() *
+                                   Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitY()).toRotationMatrix() *
+                                   rest * r;
+    const Eigen::Vector3d q = EulerFromRotation(turned, skeleton.joint(0).rotation_order);
+    for (int k = 0; k < 3; ++k) {
+      const Axis axis = skeleton.joint(0).rotation_order.axes[k];
+      frame[*skeleton.FindChannel(0, static_cast<DofType>(3 + static_cast<int>(axis)))] = q[k];
+    }
+  } else {
+    // The limb root's channel and sign that move the limb's end the most.
+    const int j = *FindJointByCanonicalName(skeleton, corruption.joint);
+    const int end = *FindJointByCanonicalName(skeleton, corruption.end);
+    JointTransforms transforms;
+    ComputeJointTransforms(skeleton, frame, &transforms);
+    const Eigen::Vector3d end_before = transforms[end].translation();
+    Eigen::VectorXd best = frame;
+    double moved = 0;
+    for (int channel = 0; channel < static_cast<int>(skeleton.joint(j).channels.size()); ++channel)
+      for (const double sign : {-1.0, 1.0}) {
+        Eigen::VectorXd candidate = frame;
+        candidate[skeleton.ChannelOffset(j) + channel] += sign * corruption.delta;
+        ComputeJointTransforms(skeleton, candidate, &transforms);
+        const double distance = (transforms[end].translation() - end_before).norm();
+        if (distance > moved) {
+          moved = distance;
+          best = candidate;
+        }
+      }
+    frame = best;
+  }
+  Eigen::VectorXd wrong = scene.body.layout.SelectState(frame);
+  for (int d = 0; d < wrong.size(); ++d)
+    wrong[d] = std::clamp(wrong[d], scene.body.layout.dofs[d].limits.lower,
+                          scene.body.layout.dofs[d].limits.upper);
+  filter.Initialise(wrong);
+  CorruptionResult result;
+  result.first_error = scene.Error(wrong, motion.Frame(11));
+  for (int f = 11; f <= 40; ++f) {
+    const FrameEstimate e = filter.Track(scene.Observe(motion.Frame(f)), f);
+    if (!e.recovered.empty())
+      result.recovered += fmt::format("{}{}:{}", result.recovered.empty() ? "" : ",", f, e.recovered);
+    if (f > 35) result.final_error += scene.Error(e.state, motion.Frame(f)) / 5;
+  }
+  return result;
+}
+
+TEST(AnnealedParticleFilter, RecoversAWrongLimbOrHeading) {
+  for (const Corruption& c : {Corruption{"heading", "", "", 0},
+                              Corruption{"left arm", "l_shoulder", "l_wrist", 1.2},
+                              Corruption{"right leg", "r_hip", "r_ankle", 1.2}}) {
+    const CorruptionResult r = TrackWithCorruption(c);
+    std::printf("%s: error %.1f mm when put wrong, %.1f mm 25-30 frames later; recovered %s\n",
+                c.name, 1e3 * r.first_error, 1e3 * r.final_error, r.recovered.c_str());
+    EXPECT_GT(r.first_error, 0.060) << c.name;  // the corruption is real
+    EXPECT_LT(r.final_error, 0.050) << c.name;
+    EXPECT_FALSE(r.recovered.empty()) << c.name;
+  }
+}
+
+TEST(AnnealedParticleFilter, DiagnosesEveryEstimate) {
+  const SequenceResult result = TrackSequence(Walk(0.2), SmallOptions(), 6);
+  for (const FrameEstimate& e : result.estimates) {
+    EXPECT_FALSE(std::isnan(e.diagnostics.unexplained)) << e.frame;
+    EXPECT_LT(e.diagnostics.unexplained, 0.15) << e.frame;
+    for (int p = 0; p < kNumTrackedParts; ++p) EXPECT_LT(e.diagnostics.off_silhouette[p], 0.35);
+  }
+  AnnealingOptions off = SmallOptions();
+  off.recovery.enabled = false;
+  const SequenceResult plain = TrackSequence(Walk(0.2), off, 2);
+  EXPECT_TRUE(std::isnan(plain.estimates[0].diagnostics.unexplained));
+  EXPECT_EQ(plain.estimates[0].recovery_evaluations, 0);
 }
 
 TEST(AnnealedParticleFilter, FlagsLostTrackingWhenTheEnergyJumps) {

@@ -1,6 +1,10 @@
 markerless_add_library(util
   SOURCES error.cc random.cc progress.cc file_util.cc data_path.cc staged_directory.cc
   PUBLIC_LINK fmt::fmt)
+# The random draws are bit-exact only if every floating-point operation is rounded as written:
+# GCC contracts a * b + c into an FMA by default even with -std=c++20 (random.h).
+set_source_files_properties(random.cc PROPERTIES
+  COMPILE_OPTIONS "$<$<OR:$<CXX_COMPILER_ID:GNU>,$<CXX_COMPILER_ID:Clang>,$<CXX_COMPILER_ID:AppleClang>>:-ffp-contract=off>")
 
 # Helpers for tests and benchmarks (GoogleTest macros, temp dirs, the shared data folder).
 if(MARKERLESS_BUILD_TESTS OR MARKERLESS_BUILD_BENCHMARKS)
@@ -8,9 +12,10 @@ if(MARKERLESS_BUILD_TESTS OR MARKERLESS_BUILD_BENCHMARKS)
   target_link_libraries(markerless_testing PUBLIC markerless_util GTest::gtest)
   # Replaces the global operator new/delete (and malloc where it can): link it only into the
   # test binaries that count allocations, never into a library (allocation_counter.h).
-  markerless_add_library(allocation_counter SOURCES allocation_counter.cc)
+  markerless_add_library(allocation_counter SOURCES allocation_counter.cc TESTING)
 endif()
 
 markerless_add_test(util random_test SOURCES random_test.cc LINK markerless_util)
 markerless_add_test(util file_util_test SOURCES file_util_test.cc LINK markerless_util)
 markerless_add_test(util staged_directory_test SOURCES staged_directory_test.cc LINK markerless_util)
+markerless_add_benchmark(util random_benchmark SOURCES random_benchmark.cc LINK markerless_util)

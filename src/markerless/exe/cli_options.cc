@@ -1,0 +1,143 @@
+#include "markerless/exe/cli_options.h"
+
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include "markerless/track/tracker.h"
+
+namespace markerless {
+
+void AddOutFlag(CLI::App* app, std::filesystem::path* out, const std::string& what,
+                bool required) {
+  CLI::Option* option = app->add_option("--out,-o", *out, what);
+  if (required) option->required();
+}
+
+void AddOverwriteFlag(CLI::App* app, bool* overwrite, const std::string& what) {
+  app->add_flag("--overwrite", *overwrite,
+                "Replace " + what + " if it exists (without --overwrite an existing output is an "
+                "error)");
+}
+
+void AddFramesFlag(CLI::App* app, std::string* frames, const std::string& what) {
+  app->add_option("--frames", *frames, what + ": " + kFrameRangeHelp + "; default all");
+}
+
+void AddBodyFlag(CLI::App* app, std::string* body, const std::string& what) {
+  app->add_option("--body", *body,
+                  what + ": a body file (.glb/.gltf from `markerless body`), procedural | "
+                  "cylinders | makehuman[:proxy741|male1591|female1605], or a mesh file "
+                  "(.glb .gltf .fbx .dae .obj)")
+      ->capture_default_str();
+}
+
+void AddThreadsFlag(CLI::App* app, int* threads) {
+  app->add_option("--threads", *threads, "Worker threads (0: all cores); output identical")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+}
+
+void AddSeedFlag(CLI::App* app, std::uint64_t* seed) {
+  app->add_option("--seed", *seed, "Seed of every random draw")->capture_default_str();
+}
+
+void AddSizeFlag(CLI::App* app, std::string* size, const std::string& what) {
+  app->add_option("--size", *size, what + " WIDTHxHEIGHT [px]")->capture_default_str();
+}
+
+void AddMotionFlags(CLI::App* app, std::filesystem::path* motion, std::string* skeleton,
+                    const std::string& motion_help, const std::string& skeleton_help) {
+  app->add_option("--motion", *motion, "Motion: M.bvh, or M.amc with --skeleton S.asf; " + motion_help);
+  app->add_option("--skeleton", *skeleton,
+                  "Skeleton: S.asf of an --motion M.amc" +
+                      (skeleton_help.empty() ? std::string() : "; " + skeleton_help));
+}
+
+// The sigma flags are checked by InitialStddevOptions::Check (finite, >= 0), whose message names
+// the value; CLI11's range check would print the bound as a 300-digit number.
+void AddTrackerModelFlags(CLI::App* app, std::string* temporal, InitialStddevOptions* sigma) {
+  app->add_option("--temporal", *temporal,
+                  "Temporal model: root (constant velocity of the root translation, zero for the "
+                  "rest), zero (velocity: the paper's) or constant (velocity of every DOF)")
+      ->check(CLI::IsMember({"zero", "constant", "root"}))
+      ->capture_default_str();
+  app->add_option("--sigma-translation", sigma->translation,
+                  "P_0: stddev of the root translation in the first layer [m]")
+      ->capture_default_str();
+  app->add_option("--sigma-root", sigma->root_rotation, "P_0: stddev of the root rotations [rad]")
+      ->capture_default_str();
+  app->add_option("--sigma-joint", sigma->joint_rotation,
+                  "P_0: stddev of the other joints' rotations [rad] (each capped at a quarter of "
+                  "its limit range)")
+      ->capture_default_str();
+}
+
+void AddRobustnessFlags(CLI::App* app, AnnealingOptions* annealing) {
+  app->add_option("--velocity-noise", annealing->velocity_noise_gain,
+                  "Adaptive proposals: the first layer's stddev of each DOF is max(P_0, G |last "
+                  "step|) (capped at a quarter of its range); 0: P_0 only")
+      ->capture_default_str();
+  app->add_flag("!--no-recovery", annealing->recovery.enabled,
+                "No per-part failure detection and recovery search (the paper's filter)");
+  app->add_option("--recovery-attempts", annealing->recovery.max_attempts,
+                  "Limb searches per frame at most (0..4)")
+      ->capture_default_str();
+  app->add_option("--recovery-candidates", annealing->recovery.candidates,
+                  "Candidates drawn per recovery search (0: 2 N)")
+      ->capture_default_str();
+  app->add_flag("!--no-heading-search", annealing->recovery.heading,
+                "Recovery does not search the heading (180 and +-90 degrees about the spine)");
+  app->add_option("--part-threshold", annealing->recovery.diagnostics.off_threshold,
+                  "A part is suspect when this share of its pixels lies on background in two views")
+      ->capture_default_str();
+  app->add_option("--unexplained-threshold", annealing->recovery.diagnostics.unexplained_threshold,
+                  "Foreground share left unexplained (in two views) that triggers a search of every "
+                  "limb")
+      ->capture_default_str();
+}
+
+void AddVerbosityFlags(CLI::App* app, Verbosity* verbosity) {
+  CLI::Option* quiet = app->add_flag(
+      "--quiet,-q", verbosity->quiet,
+      "No progress bar and no info lines: print only the summary line (warnings and errors "
+      "still appear)");
+  app->add_flag("--verbose,-v", verbosity->verbose, "Print debug log lines")->excludes(quiet);
+}
+
+void ApplyVerbosity(const Verbosity& verbosity) {
+  spdlog::set_level(verbosity.quiet     ? spdlog::level::warn
+                    : verbosity.verbose ? spdlog::level::debug
+                                        : spdlog::level::info);
+}
+
+void CommandProgress::Update(int done, int total, const std::string& extra) {
+  if (!bar_) {
+    // Created on the first report, when the total is known; a first report of 0 done only
+    // starts the clock, so the rate counts from the start of the work.
+    bar_ = std::make_unique<ProgressBar>(label_, total, enabled_);
+    if (done == 0) return;
+  }
+  bar_->Update(done, extra);
+}
+
+void CommandProgress::Finish() {
+  if (bar_) bar_->Finish();
+}
+
+std::string CommandLine(const std::string& program, int argc, char** argv) {
+  std::string line = program;
+  for (int i = 1; i < argc; ++i) {
+    const std::string argument = argv[i];
+    if (!argument.empty() &&
+        argument.find_first_of(" \t\"'\\$;&|<>*?()") == std::string::npos) {
+      line += " " + argument;
+      continue;
+    }
+    std::string quoted = "'";
+    for (char c : argument) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    line += " " + quoted + "'";
+  }
+  return line;
+}
+
+}  // namespace markerless

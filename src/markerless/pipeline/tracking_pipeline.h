@@ -1,0 +1,120 @@
+// The tracking pipeline (`markerless track`, the demo and the experiment run it): the annealed
+// particle filter (track/tracker.h) over every chosen frame of a capture, written as a
+// tracking-result folder (io/tracking_result.h). exe/track_command.cc maps flags onto
+// TrackingPipelineOptions and calls RunTrackingPipeline.
+//
+// Per frame: each camera's mask (pipeline/mask_source.h: from the capture's masks/, segmented on the fly from its
+// background frames, or the ground-truth masks) is prepared once at the tracking resolution
+// (track/observation.h); a view whose mask is empty is skipped with a warning naming camera and
+// frame; the filter tracks the frame; only the frame's estimate, its 15 joints and its log row are
+// kept (memory is flat over any sequence length).
+//
+// Body: a body file (.glb/.gltf, io/body_file.h), or a built-in skin (procedural, cylinders,
+// makehuman[:PROXY], io/body_source.h) built on the capture's ground-truth skeleton: that of
+// ground_truth/body.glb when the capture has one (synth writes it), else that of the
+// ground-truth motion BVH; --skeleton SPEC overrides both.
+//
+// Initial state of the first tracked frame (pipeline/initial_state.h):
+//   truth     the state fitted to the capture's ground-truth joints of that frame: the layout's
+//             base state rigidly aligned to them (Kabsch over the 15 joints: root rotation and
+//             translation), then FitStateToPositions; a mean joint error above
+//             init_max_error_m means the body's skeleton does not match the ground truth
+//             (InvalidInputError);
+//   standing  AnnealedParticleFilter::InitialiseStanding (silhouettes only);
+//   FILE      a state file: state.csv format (first row) or JSON {"<dof name>": value, ...}
+//             (DOFs not named keep the layout's base values);
+//   ""        truth when the capture has ground-truth joints, else standing.
+//
+// Determinism: with the same seed, state.csv, joints.json/.csv, motion.bvh/.asf/.amc and body.glb
+// are byte-identical for any --threads; log.csv (wall-clock seconds) and result.json (thread
+// count, command line) record the run and differ.
+//
+// Output: RESULT (staged in RESULT.partial, renamed at the end). When tracking fails part-way
+// (an exception after at least one frame was tracked), the frames tracked so far are written
+// with result.json "complete": false, the folder is committed, and the exception is rethrown.
+// `markerless track` turns SIGINT / SIGTERM into such a failure after the frame being tracked.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "markerless/body/body_model.h"
+#include "markerless/body/tracking_layout.h"
+#include "markerless/io/capture.h"
+#include "markerless/segment/capture_segmenter.h"
+#include "markerless/track/energy.h"
+#include "markerless/track/observation.h"
+#include "markerless/track/tracker.h"
+
+namespace markerless {
+
+struct TrackingPipelineOptions {
+  std::filesystem::path capture;      // the capture folder
+  std::filesystem::path out;          // the result folder
+  bool overwrite = false;             // replace an existing result folder
+  std::string body = "procedural";    // body file, or procedural | cylinders | makehuman[:PROXY]
+  std::string skeleton;               // skeleton spec for a built-in skin ("" = the capture's)
+  std::filesystem::path makehuman_dir;  // MakeHuman assets ("" = <shared data>/makehuman)
+  TrackingLayoutOptions layout;       // tracking layout of a built-in body
+  std::string masks = "auto";         // auto | capture | segment | truth
+  std::string init;                   // "" (auto) | truth | standing | FILE
+  double init_max_error_m = 0.030;    // init truth: largest accepted mean joint error [m]
+  std::string frames;                 // capture frames (pipeline/option_values.h): "" all | "N" | "A:B" (inclusive)
+  AnnealingOptions annealing;         // particles, layers, survival rate, temporal, seed, threads
+  InitialStddevOptions sigma;         // P_0 when annealing.initial_stddev is empty
+  EnergyOptions energy;               // contour weight
+  ObservationOptions observation;     // tracking resolution
+  CaptureSegmenterOptions segmenter;  // for masks segmented on the fly (threads = annealing's)
+  int log_every = 0;                  // log an info line every this many frames (0: never)
+  std::string command_line;           // recorded in result.json's provenance
+
+  // False (with the reason in *why) for an empty capture or out, bad tracker settings, a
+  // negative log_every or a non-positive init_max_error_m.
+  bool Check(std::string* why = nullptr) const;
+};
+
+// Reported after every tracked frame.
+struct TrackingProgress {
+  int done = 0;       // frames tracked
+  int total = 0;      // frames to track
+  int frame = 0;      // capture index of the frame just tracked
+  double energy = 0;  // its estimate's energy
+  bool lost = false;
+};
+
+struct TrackingPipelineSummary {
+  std::filesystem::path result_dir;
+  std::string masks;                  // where the masks came from: capture | segment | truth
+  std::string init;                   // truth | standing | file
+  std::string body;                   // body description (file or spec + skeleton source)
+  double init_error_m = 0;            // init truth: mean joint error of the fitted state [m]
+  int first_frame = 0;
+  int frames = 0;                     // tracked
+  int lost_frames = 0;
+  int empty_views = 0;                // (view, frame) pairs skipped for an empty mask
+  double mean_energy = 0;
+  double seconds = 0;                 // tracking wall time (without setup and writing)
+  std::int64_t evaluations = 0;       // likelihood evaluations
+  std::optional<double> mean_joint_error_m;  // vs ground-truth joints, when the capture has them
+  std::optional<double> max_joint_error_m;   // worst frame's mean joint error
+  std::string ToString() const;       // one line for the terminal
+};
+
+// The body the tracker uses (see the file comment) and a description of where it came from.
+BodyModel LoadTrackingBody(const TrackingPipelineOptions& options, const Capture& capture,
+                           std::string* description);
+
+// Tracks and writes the result folder (see the file comment). InvalidInputError (before anything
+// is written) for bad options (Check), an existing --out without overwrite, a capture with
+// neither masks nor background frames (masks auto / segment), --frames out of range, a body
+// whose skeleton cannot be matched to the ground truth, an initial state outside the joint
+// limits. progress is called after every frame on the calling thread; an exception it throws
+// stops tracking like any other failure (partial output, rethrown).
+TrackingPipelineSummary RunTrackingPipeline(
+    const TrackingPipelineOptions& options,
+    const std::function<void(const TrackingProgress&)>& progress = {});
+
+}  // namespace markerless
