@@ -31,9 +31,7 @@ int RunBody(int argc, char** argv) {
   app.add_option("--bvh-scale", options.source.bvh_metres_per_unit,
                  "Metres per unit of a BVH skeleton (0: detect)")
       ->capture_default_str();
-  app.add_flag("--ankles", options.source.layout.ankles, "Track the ankles (+2 DOF each)");
-  app.add_flag("--wrists", options.source.layout.wrists, "Track the wrists");
-  app.add_flag("--spine", options.source.layout.spine, "Track the lower spine (+3 DOF)");
+  AddLayoutFlags(&app, &options.source.layout);
   AddOutFlag(&app, &options.out, "Output body file (.glb or .gltf)");
   AddOverwriteFlag(&app, &options.overwrite, "the body file");
   CLI11_PARSE(app, argc, argv);

@@ -1,8 +1,10 @@
 #include "markerless/exe/cli_options.h"
 
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "markerless/body/tracking_layout.h"
 #include "markerless/track/tracker.h"
 
 namespace markerless {
@@ -77,13 +79,20 @@ void AddRobustnessFlags(CLI::App* app, AnnealingOptions* annealing) {
                   "Adaptive proposals: the first layer's stddev of each DOF is max(P_0, G |last "
                   "step|) (capped at a quarter of its range); 0: P_0 only")
       ->capture_default_str();
-  app->add_flag("!--no-recovery", annealing->recovery.enabled,
-                "No per-part failure detection and recovery search (the paper's filter)");
+  app->add_flag("--recovery", annealing->recovery.enabled,
+                "Search suspect limbs and the heading from the silhouettes (track/tracker.h); off "
+                "by default: on the CMU boxing take it made the error worse");
   app->add_option("--recovery-attempts", annealing->recovery.max_attempts,
                   "Limb searches per frame at most (0..4)")
       ->capture_default_str();
   app->add_option("--recovery-candidates", annealing->recovery.candidates,
                   "Candidates drawn per recovery search (0: 2 N)")
+      ->capture_default_str();
+  app->add_option("--recovery-min-gain", annealing->recovery.min_gain,
+                  "A search's state replaces the estimate when its energy is lower by more than this")
+      ->capture_default_str();
+  app->add_option("--recovery-retry", annealing->recovery.retry_frames,
+                  "Frames before a part whose search found nothing better is searched again")
       ->capture_default_str();
   app->add_flag("!--no-heading-search", annealing->recovery.heading,
                 "Recovery does not search the heading (180 and +-90 degrees about the spine)");
@@ -94,6 +103,13 @@ void AddRobustnessFlags(CLI::App* app, AnnealingOptions* annealing) {
                   "Foreground share left unexplained (in two views) that triggers a search of every "
                   "limb")
       ->capture_default_str();
+}
+
+void AddLayoutFlags(CLI::App* app, TrackingLayoutOptions* layout) {
+  app->add_flag("--spine,!--no-spine", layout->spine,
+                fmt::format("Track the mid-spine (+3 DOF); default {}", layout->spine ? "on" : "off"));
+  app->add_flag("--ankles", layout->ankles, "Track the ankles (+2 DOF each)");
+  app->add_flag("--wrists", layout->wrists, "Track the wrists (+1 or 2 DOF each)");
 }
 
 void AddVerbosityFlags(CLI::App* app, Verbosity* verbosity) {

@@ -55,10 +55,15 @@ void AddMotionFlags(CLI::App* app, std::filesystem::path* motion, std::string* s
 void AddTrackerModelFlags(CLI::App* app, std::string* temporal, InitialStddevOptions* sigma);
 
 // The robustness flags `track` and `experiment` share (track/tracker.h): --velocity-noise G,
-// --no-recovery, --recovery-attempts K, --recovery-candidates K, --no-heading-search, into
+// --recovery, --recovery-attempts K, --recovery-candidates K, --no-heading-search, into
 // *annealing.
 struct AnnealingOptions;
 void AddRobustnessFlags(CLI::App* app, AnnealingOptions* annealing);
+
+// The tracking-layout flags of a body built for tracking (`body`, `track`, `experiment`):
+// --spine / --no-spine, --ankles, --wrists into *layout (its values on entry are the defaults).
+struct TrackingLayoutOptions;
+void AddLayoutFlags(CLI::App* app, TrackingLayoutOptions* layout);
 
 // --quiet / --verbose.
 struct Verbosity {

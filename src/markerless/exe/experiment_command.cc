@@ -63,6 +63,17 @@ int RunExperiment(int argc, char** argv) {
                  "commas; the row label is the file name without extension; default: the shared "
                  "CMU walks 07_05, 16_24, 16_25)")
       ->delimiter(',');
+  std::string preset = "walks";
+  app.add_option("--preset", preset,
+                 "Motions when no --motion is given: walks (the shared CMU walks 07_05, 16_24, "
+                 "16_25) or accuracy (the walks and cmu_varied: 05_02 dance, 10_05 kick, 13_17 "
+                 "boxing, 02_06 bend and pick up, 64_01 golf swing, 13_29 jumping jacks from its "
+                 "second frame)")
+      ->check(CLI::IsMember({"walks", "accuracy"}))
+      ->capture_default_str();
+  app.add_flag("!--no-centre", options.centre,
+               "Place each motion as recorded (default: its root path centred in the rig, so that "
+               "motions that wander stay in view)");
   app.add_option("--skeleton", skeleton_files,
                  "S.asf of the --motion M.amc files: one for all, or one per AMC motion in order")
       ->delimiter(',');
@@ -91,6 +102,7 @@ int RunExperiment(int argc, char** argv) {
   std::string temporal = TemporalModelName(options.annealing.temporal);
   AddTrackerModelFlags(&app, &temporal, &options.sigma);
   AddRobustnessFlags(&app, &options.annealing);
+  AddLayoutFlags(&app, &options.layout);
   app.add_option("--resolution", options.observation.tracking_size,
                  "Tracking resolution (longer side) [px]")
       ->capture_default_str();
@@ -118,7 +130,10 @@ int RunExperiment(int argc, char** argv) {
                      "experiment: the shared data folder {} is missing; give --motion M.amc "
                      "--skeleton S.asf",
                      SharedDataDirSetting().string());
-    options.motions = DefaultExperimentMotions(*data);
+    options.motions = preset == "accuracy" ? AccuracySetMotions(*data) : DefaultExperimentMotions(*data);
+  } else {
+    MARKERLESS_CHECK(preset == "walks", "experiment: --preset {} names its own motions; give "
+                     "either --preset or --motion", preset);
   }
   options.motions = ExperimentMotionsFromFlags(motion_files, skeleton_files, options.motions);
   const ExperimentSummary result = RunExperimentPipeline(options, [&](const std::string& line) {

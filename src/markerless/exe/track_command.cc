@@ -87,6 +87,7 @@ int RunTrack(int argc, char** argv) {
   std::string temporal = TemporalModelName(annealing.temporal);
   AddTrackerModelFlags(&app, &temporal, &options.sigma);
   AddRobustnessFlags(&app, &annealing);
+  AddLayoutFlags(&app, &options.layout);
   std::string schedule = annealing.hierarchical ? "hierarchical" : "flat";
   app.add_option("--schedule", schedule,
                  "Annealing schedule: hierarchical (partitioned: root and torso in the first half "

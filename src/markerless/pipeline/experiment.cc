@@ -37,6 +37,18 @@ std::vector<ExperimentMotion> DefaultExperimentMotions(const fs::path& data_dir)
           {"16_25", cmu / "16.asf", cmu / "16_25.amc"}};
 }
 
+std::vector<ExperimentMotion> AccuracySetMotions(const fs::path& data_dir) {
+  std::vector<ExperimentMotion> motions = DefaultExperimentMotions(data_dir);
+  const fs::path varied = data_dir / "cmu_varied";
+  motions.push_back({"05_02", varied / "05.asf", varied / "05_02-dance.amc"});
+  motions.push_back({"10_05", varied / "10.asf", varied / "10_05-kick.amc"});
+  motions.push_back({"13_17", varied / "13.asf", varied / "13_17-boxing.amc"});
+  motions.push_back({"02_06", varied / "02.asf", varied / "02_06-bend_pickup.amc"});
+  motions.push_back({"64_01", varied / "64.asf", varied / "64_01-golf_swing.amc"});
+  motions.push_back({"13_29", "", varied / "13_29-jumping_jacks.bvh", "1:"});
+  return motions;
+}
+
 bool ExperimentOptions::Check(std::string* why) const {
   const auto fail = [why](std::string message) {
     if (why) *why = "experiment: " + std::move(message);
@@ -141,9 +153,12 @@ void Report(const std::function<void(const std::string&)>& report, const std::st
 
 // The settings a capture depends on; a capture made with other settings is made again.
 std::string CaptureSettings(const ExperimentMotion& motion, const ExperimentOptions& options) {
-  return fmt::format("motion={} {}; actor={}; rig={}; size={}; rate={}; seed={}; masks={}",
+  // (Source frames and centring only when set, so that older captures keep their settings.)
+  return fmt::format("motion={} {}; actor={}; rig={}; size={}; rate={}; seed={}; masks={}{}{}",
                      motion.skeleton.string(), motion.motion.string(), options.actor, options.rig,
-                     options.size, options.frame_rate_hz, options.capture_seed, options.masks);
+                     options.size, options.frame_rate_hz, options.capture_seed, options.masks,
+                     motion.source_frames.empty() ? "" : "; source_frames=" + motion.source_frames,
+                     options.centre ? "; centre" : "");
 }
 
 // The settings a run depends on (besides its capture, body, schedule and seed).
@@ -151,13 +166,16 @@ std::string RunSettings(const std::string& capture_settings, const ExperimentOpt
   const AnnealingOptions& a = options.annealing;
   return fmt::format(
       "{}; N={}; M={}; alpha={}; temporal={}; sigma_0={}/{}/{}; resolution={}; contour_weight={}; "
-      "truncation={}; {}{}",
+      "truncation={}; {}{}{}",
       capture_settings, a.particles, a.layers, a.survival_rate, TemporalModelName(a.temporal),
       options.sigma.translation, options.sigma.root_rotation, options.sigma.joint_rotation,
       options.observation.tracking_size, options.energy.contour_weight,
       options.observation.contour_truncation,
       // "max_frames=0" (all frames) keeps the fingerprints of experiments made before --frames.
       options.frames.empty() ? std::string("max_frames=0") : "frames=" + options.frames,
+      // The 25-DOF layout keeps older fingerprints.
+      fmt::format("{}{}{}", options.layout.spine ? "; spine" : "",
+                  options.layout.ankles ? "; ankles" : "", options.layout.wrists ? "; wrists" : ""),
       // The paper's filter (no adaptive proposals, no recovery) keeps older fingerprints.
       a.velocity_noise_gain == 0 && !a.recovery.enabled ? std::string()
                                                         : "; " + RobustnessSettings(a));
@@ -169,12 +187,14 @@ std::string SkeletonSpec(const ExperimentMotion& motion) {
 }
 
 // Builds (or reuses) the body `skin` on the motion's skeleton as a body file.
+// `layout`: the tracking layout (the actor's does not matter).
 fs::path EnsureBody(const fs::path& path, const ExperimentMotion& motion, const std::string& skin,
-                    const ExperimentOptions& options) {
+                    const ExperimentOptions& options, const TrackingLayoutOptions& layout = {}) {
   if (fs::exists(path) && !options.overwrite) return path;
   fs::create_directories(path.parent_path());
   BodySourceOptions source;
   source.makehuman_dir = options.makehuman_dir;
+  source.layout = layout;
   const BodyModel body = BuildBody(LoadSkeletonSpec(SkeletonSpec(motion), source), skin, source);
   SaveBody(path, body);
   return path;
@@ -211,6 +231,8 @@ fs::path EnsureCapture(const ExperimentMotion& motion, const fs::path& actor_bod
   synth.out = dir;
   synth.source.makehuman_dir = options.makehuman_dir;
   synth.synth.frame_rate_hz = options.frame_rate_hz;
+  synth.frames = motion.source_frames;
+  synth.synth.centre_motion = options.centre;
   synth.synth.seed = options.capture_seed;
   synth.synth.overwrite = true;
   synth.synth.threads = options.annealing.threads;
@@ -322,13 +344,14 @@ std::string ExperimentTable(const std::vector<ExperimentRun>& runs) {
   order.insert(order.end(), all_keys.begin(), all_keys.end());
 
   std::ostringstream table;
-  table << "| motion | tracker body | schedule | seeds | frames | joint error [mm] | root-aligned "
-           "[mm] | orientation [deg] | worst frame [mm] | frames > 100 mm | frames/s |\n"
-        << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  table << "| motion | tracker body | schedule | seeds | frames | joint error [mm] | worst seed "
+           "[mm] | root-aligned [mm] | orientation [deg] | worst frame [mm] | frames > 100 mm | "
+           "frames/s |\n"
+        << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const Key& key : order) {
     const std::vector<const ExperimentRun*>& group = groups[key];
     std::vector<double> mpjpe, aligned, orientation, fps;
-    double worst = 0;
+    double worst = 0, worst_run = 0;
     int over = 0, frames = 0;
     std::vector<std::uint64_t> seeds;
     for (const ExperimentRun* run : group) {
@@ -337,6 +360,7 @@ std::string ExperimentTable(const std::vector<ExperimentRun>& runs) {
       orientation.push_back(run->orientation_deg);
       fps.push_back(run->fps);
       worst = std::max(worst, run->max_frame_mm);
+      worst_run = std::max(worst_run, run->mpjpe_mm);
       over += run->frames_over_100mm;
       frames += run->frames;
       if (std::find(seeds.begin(), seeds.end(), run->seed) == seeds.end()) seeds.push_back(run->seed);
@@ -347,10 +371,11 @@ std::string ExperimentTable(const std::vector<ExperimentRun>& runs) {
     const auto [f, fs_] = MeanStd(fps);
     const bool all = std::get<0>(key) == "all";
     table << fmt::format(
-        "| {} | {} | {} | {} | {} | {:.1f} ± {:.1f} | {:.1f} ± {:.1f} | {:.1f} ± {:.1f} | {:.1f} | "
-        "{} ({:.1f} %) | {:.1f} |\n",
+        "| {} | {} | {} | {} | {} | {:.1f} ± {:.1f} | {:.1f} | {:.1f} ± {:.1f} | {:.1f} ± {:.1f} | "
+        "{:.1f} | {} ({:.1f} %) | {:.1f} |\n",
         all ? "**all**" : std::get<0>(key), std::get<1>(key), std::get<2>(key), seeds.size(),
-        frames, m, ms, a, as, o, os, worst, over, frames ? 100.0 * over / frames : 0.0, f);
+        frames, m, ms, worst_run, a, as, o, os, worst, over, frames ? 100.0 * over / frames : 0.0,
+        f);
   }
   return table.str();
 }
@@ -367,12 +392,14 @@ ExperimentSummary RunExperimentPipeline(
                                       motion, options.actor, options);
     const fs::path capture = EnsureCapture(motion, actor, options, report);
     for (const std::string& body : options.bodies) {
-      // The actor's own skin is the tracker body "skin" (same file); others are built alike.
+      // Tracker bodies carry the tracking layout (in the file name too); the actor's does not
+      // matter, so even the actor's own skin is built again for tracking.
+      const TrackingLayoutOptions& l = options.layout;
+      const std::string layout_label = fmt::format("{}{}{}", l.spine ? "_spine" : "",
+                                                   l.ankles ? "_ankles" : "", l.wrists ? "_wrists" : "");
       const fs::path body_file =
-          body == options.actor
-              ? actor
-              : EnsureBody(options.out / "bodies" / (motion.name + "_" + Label(body) + ".glb"),
-                           motion, body, options);
+          EnsureBody(options.out / "bodies" / (motion.name + "_" + Label(body) + layout_label + ".glb"),
+                     motion, body, options, options.layout);
       for (const std::string& schedule : options.schedules) {
         for (int k = 0; k < options.seeds; ++k) {
           fs::path result_dir;

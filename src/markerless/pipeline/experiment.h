@@ -1,12 +1,14 @@
 // The experiment harness (`markerless experiment`): the paper's comparison, reproducible, run
 // through the same pipelines as the commands. For each motion (by default the
 // shared CMU walks 07_05, 16_24 and 16_25), it
-//   1. builds the actor: the MakeHuman proxy741 skin bound to the motion's ASF skeleton (the
+//   1. builds the actor: the MakeHuman base mesh (13,380 vertices; not a tracker body's mesh)
+//      bound to the motion's skeleton (the
 //      subject's body dimensions are known, as in the paper and HumanEva);
 //   2. synthesises a capture of the motion through a camera ring (synth_pipeline.h: procedural
 //      room, sensor noise, gain flicker, floor shadows) and segments it (segment_pipeline.h), so
 //      the tracker sees the masks a real user would get;
-//   3. tracks it with each tracker body (by default the same skin, and the cylinder baseline over
+//   3. tracks it with each tracker body (by default the MakeHuman proxy741, and the cylinder
+//      baseline over
 //      the same skeleton), each schedule (flat and/or hierarchical annealing) and several seeds
 //      (tracking_pipeline.h), and evaluates every run (eval_pipeline.h);
 //   4. writes OUT/table.md (mean +- std over seeds of the joint error, root-aligned error,
@@ -25,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "markerless/body/tracking_layout.h"
 #include "markerless/track/energy.h"
 #include "markerless/track/observation.h"
 #include "markerless/track/tracker.h"
@@ -35,16 +38,24 @@ struct ExperimentMotion {
   std::string name;                // row label and folder name, e.g. "07_05"
   std::filesystem::path skeleton;  // S.asf of an AMC motion; empty for a BVH motion
   std::filesystem::path motion;    // M.amc or M.bvh
+  std::string source_frames;       // frames of the source motion synthesised (option_values.h;
+                                   // "": all), e.g. "1:" to skip a leading reference T-pose
 };
 
 // The three shared CMU walks under data_dir/cmu_asf_amc.
 std::vector<ExperimentMotion> DefaultExperimentMotions(const std::filesystem::path& data_dir);
+// The accuracy set (issue 12): the three walks and the varied motions of data_dir/cmu_varied —
+// 05_02 dance, 10_05 kick, 13_17 boxing, 02_06 bend and pick up, 64_01 golf swing, and the BVH
+// 13_29 jumping jacks from its second frame (its first is a reference T-pose, not motion).
+std::vector<ExperimentMotion> AccuracySetMotions(const std::filesystem::path& data_dir);
 
 struct ExperimentOptions {
   std::filesystem::path out;                // the experiment folder
   std::filesystem::path makehuman_dir;      // MakeHuman assets (for makehuman skins)
   std::vector<ExperimentMotion> motions;    // at least one
-  std::string actor = "makehuman:proxy741";  // the rendered actor's body spec (built on each
+  // The rendered actor's body spec (built on each motion's skeleton): the MakeHuman base mesh,
+  // never a tracker body's mesh (a result on renderings of the tracker's own mesh flatters it).
+  std::string actor = "makehuman";  // the rendered actor's body spec (built on each
                                              // motion's skeleton)
   std::vector<std::string> bodies = {"makehuman:proxy741", "cylinders"};  // tracker body specs
   std::vector<std::string> schedules = {"hierarchical"};  // "flat" and/or "hierarchical"
@@ -56,7 +67,10 @@ struct ExperimentOptions {
   double frame_rate_hz = 60.0;              // capture rate
   std::uint64_t capture_seed = 1;           // seed of the synthetic captures
   std::string masks = "segment";            // segment (our segmentation) | truth (ground-truth masks)
+  bool centre = true;                       // centre each motion's root path in the rig (synth
+                                            // --centre: motions that wander stay in view)
   AnnealingOptions annealing;               // particles, layers, survival rate, temporal, threads
+  TrackingLayoutOptions layout{.spine = true};  // of the tracker bodies (tracking_pipeline.h)
   InitialStddevOptions sigma;               // P_0 of the tracker
   EnergyOptions energy;
   ObservationOptions observation;           // tracking resolution

@@ -58,7 +58,10 @@ struct TrackingPipelineOptions {
   std::string body = "procedural";    // body file, or procedural | cylinders | makehuman[:PROXY]
   std::string skeleton;               // skeleton spec for a built-in skin ("" = the capture's)
   std::filesystem::path makehuman_dir;  // MakeHuman assets ("" = <shared data>/makehuman)
-  TrackingLayoutOptions layout;       // tracking layout of a built-in body
+  // Tracking layout of a built-in body: the 25 DOF plus the mid-spine (28; on the CMU boxing take
+  // the rigid torso could not follow the shoulders' twist: 130 -> 74 mm over its first 2 s, and
+  // the walk 16_24 is unchanged, README).
+  TrackingLayoutOptions layout{.spine = true};
   std::string masks = "auto";         // auto | capture | segment | truth
   std::string init;                   // "" (auto) | truth | standing | FILE
   double init_max_error_m = 0.030;    // init truth: largest accepted mean joint error [m]

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -62,8 +64,12 @@ void ExpectContains(const std::string& text, const std::string& part) {
 }
 
 // The body the command builds for --body procedural on the test capture.
+// The body `track --body procedural` builds: the default tracking layout (with the mid-spine).
 BodyModel CommandBody(const fs::path& capture) {
-  return BuildBody(LoadBody(capture / "ground_truth" / "body.glb").skeleton, "procedural");
+  BodySourceOptions source;
+  source.layout = TrackingPipelineOptions{}.layout;
+  EXPECT_TRUE(source.layout.spine);
+  return BuildBody(LoadBody(capture / "ground_truth" / "body.glb").skeleton, "procedural", source);
 }
 
 TEST(TrackingPipelineTest, WritesEveryOutputAndTracksCloseToTheTruth) {
@@ -106,6 +112,10 @@ TEST(TrackingPipelineTest, WritesEveryOutputAndTracksCloseToTheTruth) {
   ASSERT_EQ(read.log.size(), 4u);
   for (const TrackingLogRow& row : read.log) {
     EXPECT_EQ(row.views, 2);
+    // Every estimate is diagnosed part by part (recovery itself is off by default).
+    EXPECT_FALSE(std::isnan(row.unexplained));
+    EXPECT_EQ(row.recovered, "");
+    EXPECT_EQ(row.recovery_evaluations, 0);
     EXPECT_EQ(row.ess.size(), 3u);
     EXPECT_GT(row.energy, 0);
     EXPECT_LT(row.energy, 1);

@@ -137,6 +137,7 @@ bool AnnealingOptions::Check(std::string* why) const {
 std::string RobustnessSettings(const AnnealingOptions& options) {
   const RecoveryOptions& r = options.recovery;
   if (!r.enabled) return fmt::format("velocity_noise={}; recovery=off", options.velocity_noise_gain);
+  // (the diagnosis alone changes no estimate)
   return fmt::format(
       "velocity_noise={}; recovery=on attempts={} candidates={} refine_layers={} spread={} "
       "min_gain={} heading={} retry_frames={} part_threshold={} unexplained_threshold={} "
@@ -152,6 +153,7 @@ bool RecoveryOptions::Check(std::string* why) const {
     return false;
   };
   if (!diagnostics.Check(why)) return false;
+  if (enabled && !diagnose) return fail("recovery needs the per-part diagnosis (diagnose)");
   if (candidates < 0 || candidates > kMaxSearchCandidates)
     return fail(fmt::format("recovery candidates {} outside [0, {}]", candidates,
                             kMaxSearchCandidates));
@@ -553,9 +555,11 @@ AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::SearchH
   const Eigen::Vector3d q0(base[root_rotation->dof[0]], base[root_rotation->dof[1]],
                            base[root_rotation->dof[2]]);
   const Eigen::Matrix3d r0 = RotationFromEuler(q0, root_rotation->order);
-  std::array<Eigen::VectorXd, 3> hypotheses;
-  const std::array<double, 3> angles = {kPi, 0.5 * kPi, -0.5 * kPi};
-  for (int h = 0; h < 3; ++h) {
+  constexpr int kHypotheses = 6;
+  std::array<Eigen::VectorXd, kHypotheses> hypotheses;
+  const std::array<double, kHypotheses> angles = {kPi,         0.5 * kPi,   -0.5 * kPi,
+                                                  0.25 * kPi, -0.25 * kPi, 0.0};
+  for (int h = 0; h < kHypotheses; ++h) {
     const Eigen::Matrix3d turn = Eigen::AngleAxisd(angles[h], axis).toRotationMatrix();
     const Eigen::Vector3d q = EulerFromRotation(rest.transpose() * turn * rest * r0,
                                                 root_rotation->order);
@@ -567,9 +571,9 @@ AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::SearchH
   for (int d = 0; d < dofs; ++d) refine[d] = 2.0 * options.initial_stddev[d];
   return Search(obs, frame, kHeadingAttempt, refine,
                 [&](int i, RandomStream& random, Eigen::Ref<Eigen::RowVectorXd> row) {
-                  const Eigen::VectorXd& hypothesis = hypotheses[i % 3];
+                  const Eigen::VectorXd& hypothesis = hypotheses[i % kHypotheses];
                   row = hypothesis.transpose();
-                  if (i < 3) return;
+                  if (i < kHypotheses) return;
                   for (int d = 0; d < dofs; ++d)
                     row[d] = Constrain(info[d], hypothesis[d] + refine[d] * random.Normal());
                 });
@@ -583,6 +587,7 @@ void AnnealedParticleFilter::Impl::Recover(const FrameObservations& obs, int fra
     estimate->diagnostics = diagnoser->Diagnose(obs, serial_frame);
   };
   diagnose();
+  if (!recovery.enabled) return;
   const PartDiagnostics& diagnosis = estimate->diagnostics;
   const Eigen::VectorXd before = estimate->state;
   std::string recovered;
@@ -832,7 +837,7 @@ FrameEstimate AnnealedParticleFilter::Track(const FrameObservations& observation
     return energy > 2.0 * median && energy > median + 0.1;
   };
   estimate.lost = is_lost(estimate.energy);
-  if (s.options.recovery.enabled) {
+  if (s.options.recovery.diagnose) {
     s.Recover(observations, frame_index, estimate.lost, &estimate);
     if (!estimate.recovered.empty()) estimate.lost = is_lost(estimate.energy);
   }

@@ -45,7 +45,9 @@
 // gets proposals wide enough to follow it; one at rest keeps the narrow sigma_0.
 //
 // Failure detection and recovery (RecoveryOptions, part_diagnostics.h): after the annealing the
-// estimate is diagnosed part by part. Each suspect limb (or, when foreground is left unexplained
+// estimate is diagnosed part by part (always, unless diagnose is false: 6 renders per view, well
+// under 1 % of a frame). With recovery enabled (off by default: on the CMU boxing take it made
+// the error worse, see the README) each suspect limb (or, when foreground is left unexplained
 // or the frame is lost, every limb, worst first), up to max_attempts per frame, gets a wide
 // search: K candidates = the estimate with that limb's DOFs redrawn (half uniformly within the
 // limits, half N(estimate, spread^2) reflected into them), then refine_layers annealing layers of
@@ -100,7 +102,8 @@ TemporalModel TemporalModelFromName(const std::string& name);
 
 // Failure detection and recovery (file comment).
 struct RecoveryOptions {
-  bool enabled = true;                  // diagnose every estimate and search suspect parts
+  bool diagnose = true;                 // diagnose every estimate (FrameEstimate::diagnostics)
+  bool enabled = false;                 // search suspect parts (needs diagnose)
   PartDiagnosticsOptions diagnostics;   // when a part is suspect
   int candidates = 0;                   // K candidates per search (0: 2 N)
   int refine_layers = 3;                // annealing layers after the draw (>= 1)
@@ -168,7 +171,7 @@ struct FrameEstimate {
   double weight_seconds = 0;     // lambda solve, weights, statistics, resampling (serial)
   double estimate_seconds = 0;   // weighted mean + its energy (serial)
   bool lost = false;            // energy jumped far above its running level (file comment)
-  // Per-part diagnosis of the (final) estimate; empty (NaN) when recovery is disabled.
+  // Per-part diagnosis of the (final) estimate; empty (NaN) when RecoveryOptions::diagnose is off.
   PartDiagnostics diagnostics;
   // What recovery re-found this frame: body part names and/or "heading", joined by '+'; "".
   std::string recovered;

@@ -179,7 +179,7 @@ TEST(AnnealedParticleFilter, RootVelocityMovesOnlyTheRootTranslationOn) {
     options.temporal = model;
     options.threads = 1;
     options.velocity_noise_gain = 0;   // the same noise on both paths
-    options.recovery.enabled = false;  // no search moves the single particle
+    options.recovery.enabled = false;  // (the default) no search moves the single particle
     AnnealedParticleFilter filter(scene.body, options);
     filter.Initialise(start);
     for (int f = 1; f <= 4; ++f) paths[model].push_back(filter.Track(obs, f).state);
@@ -210,8 +210,9 @@ TEST(AnnealedParticleFilter, ConstantVelocityTracksTheWalk) {
   const SequenceResult result = TrackSequence(Walk(0.5), options, 20);
   std::printf("hierarchical, constant velocity: mean %.1f mm, max %.1f mm\n",
               1e3 * result.mean_error, 1e3 * result.max_error);
-  // The velocity of noisy estimates (~1-2 cm per frame at 160x120) adds noise: looser bound.
-  EXPECT_LT(result.mean_error, 0.060);
+  // The velocity of noisy estimates (~1-2 cm per frame at 160x120) adds noise: a looser bound
+  // (42-65 mm over random streams).
+  EXPECT_LT(result.mean_error, 0.080);
 }
 
 TEST(AnnealedParticleFilter, FlatScheduleTracksWithTheSameEvaluations) {
@@ -330,6 +331,7 @@ CorruptionResult TrackWithCorruption(const Corruption& corruption) {
   Scene& scene = SharedScene();
   const Motion motion = Walk(0.7);
   AnnealingOptions options = SmallOptions();
+  options.recovery.enabled = true;
   AnnealedParticleFilter filter(scene.body, options);
   filter.Initialise(scene.TrueState(motion.Frame(0)));
   Eigen::VectorXd state;
@@ -407,7 +409,7 @@ TEST(AnnealedParticleFilter, DiagnosesEveryEstimate) {
     for (int p = 0; p < kNumTrackedParts; ++p) EXPECT_LT(e.diagnostics.off_silhouette[p], 0.35);
   }
   AnnealingOptions off = SmallOptions();
-  off.recovery.enabled = false;
+  off.recovery.diagnose = false;
   const SequenceResult plain = TrackSequence(Walk(0.2), off, 2);
   EXPECT_TRUE(std::isnan(plain.estimates[0].diagnostics.unexplained));
   EXPECT_EQ(plain.estimates[0].recovery_evaluations, 0);
