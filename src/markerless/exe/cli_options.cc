@@ -95,7 +95,7 @@ void AddRobustnessFlags(CLI::App* app, AnnealingOptions* annealing) {
                   "Frames before a part whose search found nothing better is searched again")
       ->capture_default_str();
   app->add_flag("!--no-heading-search", annealing->recovery.heading,
-                "Recovery does not search the heading (180 and +-90 degrees about the spine)");
+                "Recovery does not search the heading (180, +-90 and +-45 degrees about the spine)");
   app->add_option("--part-threshold", annealing->recovery.diagnostics.off_threshold,
                   "A part is suspect when this share of its pixels lies on background in two views")
       ->capture_default_str();

@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "markerless/util/error.h"
+#include "markerless/util/require.h"
 
 namespace markerless {
 namespace {
@@ -36,17 +37,17 @@ std::optional<double> ParseNumber(std::string_view text) {
 }  // namespace
 
 FrameRange ParseFrameRange(const std::string& spec, FrameRange available, std::string_view flag) {
-  MARKERLESS_CHECK(available.Count() >= 1, "{}: there are no frames to choose from", flag);
+  MARKERLESS_REQUIRE(available.Count() >= 1, "{}: there are no frames to choose from", flag);
   const std::string_view text = Trim(spec);
   if (text.empty()) return available;
   const std::size_t colon = text.find(':');
   if (colon == std::string_view::npos) {
     const std::optional<int> n = ParseIndex(text);
-    MARKERLESS_CHECK(n.has_value(),
+    MARKERLESS_REQUIRE(n.has_value(),
                      "{} '{}': expected N (the first N frames), A:B (0-based, both ends "
                      "included), A: or :B",
                      flag, spec);
-    MARKERLESS_CHECK(*n >= 1 && *n <= available.Count(),
+    MARKERLESS_REQUIRE(*n >= 1 && *n <= available.Count(),
                      "{} {}: there are {} frames ({}..{}), so N must be 1..{}", flag, spec,
                      available.Count(), available.first, available.last, available.Count());
     return {available.first, available.first + *n - 1};
@@ -55,18 +56,18 @@ FrameRange ParseFrameRange(const std::string& spec, FrameRange available, std::s
   const std::string_view b = Trim(text.substr(colon + 1));
   const std::optional<int> first = a.empty() ? std::optional<int>(available.first) : ParseIndex(a);
   const std::optional<int> last = b.empty() ? std::optional<int>(available.last) : ParseIndex(b);
-  MARKERLESS_CHECK(first.has_value() && last.has_value() && !(a.empty() && b.empty()),
+  MARKERLESS_REQUIRE(first.has_value() && last.has_value() && !(a.empty() && b.empty()),
                    "{} '{}': expected N (the first N frames), A:B (0-based, both ends included), "
                    "A: or :B",
                    flag, spec);
-  MARKERLESS_CHECK(available.first <= *first && *first <= *last && *last <= available.last,
+  MARKERLESS_REQUIRE(available.first <= *first && *first <= *last && *last <= available.last,
                    "{} {}: out of range; the frames are {}..{} (A:B includes both ends) and A <= B",
                    flag, spec, available.first, available.last);
   return {*first, *last};
 }
 
 FrameRange ParseFrameRange(const std::string& spec, int frame_count, std::string_view flag) {
-  MARKERLESS_CHECK(frame_count >= 1, "{} '{}': there are no frames (0 frames)", flag, spec);
+  MARKERLESS_REQUIRE(frame_count >= 1, "{} '{}': there are no frames (0 frames)", flag, spec);
   return ParseFrameRange(spec, FrameRange{0, frame_count - 1}, flag);
 }
 

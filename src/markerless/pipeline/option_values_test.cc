@@ -38,6 +38,11 @@ TEST(FrameRange, OneRuleForEveryCommand) {
                           "3-5", "1e1"})
     EXPECT_THROW(ParseFrameRange(bad, 10), InvalidInputError) << bad;
   EXPECT_THROW(ParseFrameRange("", 0), InvalidInputError);
+  // Messages for a person: no internal check text or source location.
+  for (const char* bad : {"0", "5:10", "a:b", "x"}) {
+    EXPECT_THAT(ErrorOf(bad, 10), ::testing::Not(HasSubstr("check '"))) << bad;
+    EXPECT_THAT(ErrorOf(bad, 10), ::testing::Not(HasSubstr(".cc:"))) << bad;
+  }
 }
 
 TEST(FrameRange, OverTheFramesAvailable) {
