@@ -428,24 +428,28 @@ ExperimentSummary RunExperimentPipeline(
   }
   const AnnealingOptions& a = options.annealing;
   std::ostringstream doc;
-  doc << "# Skin vs cylinder body: the paper's comparison\n\n"
+  doc << "# Tracking accuracy on synthetic captures of CMU motions\n\n"
       << "Made by:\n\n```\n" << options.command_line << "\n```\n\n"
       << fmt::format(
              "Synthetic captures ({} at {}, {} Hz, procedural room with sensor noise, gain flicker "
-             "and floor shadows) of each CMU motion with the actor = {} bound to the subject's "
-             "ASF skeleton; masks from {}; tracker: N = {} particles, M = {} layers, survival "
+             "and floor shadows{}) of each CMU motion with the actor = {} bound to the subject's "
+             "skeleton; masks from {}; tracker: N = {} particles, M = {} layers, survival "
              "rate {}, {} velocity, P_0 stddev {} m (root translation), {} rad (root rotation), {} "
-             "rad (joints), tracking at {} px (longer side), contour weight {}, initialised from "
-             "the ground truth at the first frame. Errors over the 15 HumanEva joints; mean ± std "
-             "over seeds of each run's mean; frames/s is wall time on this machine with {} "
-             "threads.\n\n",
-             options.rig, options.size, options.frame_rate_hz, options.actor,
+             "rad (joints), tracking at {} px (longer side), contour weight {}, tracking layout "
+             "{}, {}, initialised from the ground truth at the first frame. Errors over the 15 "
+             "HumanEva joints; mean ± std over seeds of each run's mean; frames/s is wall time on "
+             "this machine with {} threads.\n\n",
+             options.rig, options.size, options.frame_rate_hz,
+             options.centre ? "; each motion's root path centred in the rig" : "", options.actor,
              options.masks == "segment" ? "our segmentation (markerless segment)"
                                         : "the ground-truth masks",
              a.particles, a.layers, a.survival_rate, TemporalModelName(a.temporal),
              options.sigma.translation, options.sigma.root_rotation, options.sigma.joint_rotation,
              options.observation.tracking_size, options.energy.contour_weight,
-             a.threads == 0 ? std::string("all") : std::to_string(a.threads))
+             fmt::format("25 DOF{}{}{}", options.layout.spine ? " + mid-spine" : "",
+                         options.layout.ankles ? " + ankles" : "",
+                         options.layout.wrists ? " + wrists" : ""),
+             RobustnessSettings(a), a.threads == 0 ? std::string("all") : std::to_string(a.threads))
       << result.table
       << fmt::format("\nTotal wall time {:.0f} s.\n", timer.ElapsedSeconds());
   result.table = doc.str();
