@@ -327,15 +327,7 @@ void AnnealedParticleFilter::Impl::Anneal(const FrameObservations& obs, int fram
     estimate->sample_seconds += timer.ElapsedSeconds();
 
     timer.Restart();
-    arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<int>(0, n, 2), [&](const tbb::blocked_range<int>& r) {
-        ThreadScratch& local = scratch.local();
-        for (int i = r.begin(); i < r.end(); ++i) {
-          layout.FrameFromState(current.row(i).transpose(), &local.frame);
-          energies[i] = energy.Evaluate(obs, local.frame, &local.energy);
-        }
-      });
-    });
+    EvaluateRows(obs, current, n, &energies);
     estimate->energy_seconds += timer.ElapsedSeconds();
 
     timer.Restart();
