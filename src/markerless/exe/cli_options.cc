@@ -60,8 +60,9 @@ void AddMotionFlags(CLI::App* app, std::filesystem::path* motion, std::string* s
 void AddTrackerModelFlags(CLI::App* app, std::string* temporal, InitialStddevOptions* sigma) {
   app->add_option("--temporal", *temporal,
                   "Temporal model: root (constant velocity of the root translation, zero for the "
-                  "rest), zero (velocity: the paper's) or constant (velocity of every DOF)")
-      ->check(CLI::IsMember({"zero", "constant", "root"}))
+                  "rest), root_pose (the root translation and rotations), zero (velocity: the paper's) or "
+                  "constant (velocity of every DOF)")
+      ->check(CLI::IsMember({"zero", "constant", "root", "root_pose"}))
       ->capture_default_str();
   app->add_option("--sigma-translation", sigma->translation,
                   "P_0: stddev of the root translation in the first layer [m]")
@@ -78,6 +79,22 @@ void AddRobustnessFlags(CLI::App* app, AnnealingOptions* annealing) {
   app->add_option("--velocity-noise", annealing->velocity_noise_gain,
                   "Adaptive proposals: the first layer's stddev of each DOF is max(P_0, G |last "
                   "step|) (capped at a quarter of its range); 0: P_0 only")
+      ->capture_default_str();
+  app->add_flag("--limb-layers,!--no-limb-layers", annealing->limb_layers,
+                "Hierarchical schedule: the limb layers move one limb each, in turn (left arm, right "
+                "arm, left leg, right leg)");
+  app->add_option("--limb-scale", annealing->limb_stddev_scale,
+                  "With --limb-layers: factor on the first-layer stddev of each limb's first layer")
+      ->capture_default_str();
+  app->add_option("--torso-layers", annealing->torso_layers,
+                  "Hierarchical schedule: layers of the root and torso stage (0: half the layers)")
+      ->capture_default_str();
+  app->add_option("--refine", annealing->refine.rounds,
+                  "Rounds of local refinement (pattern search) of each estimate after the annealing "
+                  "(0: none)")
+      ->capture_default_str();
+  app->add_option("--refine-step", annealing->refine.rotation_step,
+                  "First refinement round's step of the rotations [rad]; translations step a quarter of it in m")
       ->capture_default_str();
   app->add_flag("--recovery", annealing->recovery.enabled,
                 "Search suspect limbs and the heading from the silhouettes (track/tracker.h); off "

@@ -265,6 +265,51 @@ TEST(TrackCommand, FlagsMapOntoTheTrackingOptions) {
   ExpectContains(info.provenance.at("command_line"), "--schedule flat");
 }
 
+// The schedule and refinement flags (track/tracker.h) reach the tracker: the result records them.
+TEST(TrackCommand, ScheduleAndRefinementFlagsReachTheTracker) {
+  const fs::path dir = testing::MakeTempDir();
+  ::testing::internal::CaptureStdout();
+  EXPECT_EQ(RunMarkerless({"track", Capture2().string(), "--out", (dir / "result").string(),
+                           "--masks", "truth", "--particles", "20", "--layers", "3", "--frames",
+                           "0:1", "--threads", "1", "--quiet", "--temporal", "root_pose",
+                           "--refine", "2", "--refine-step", "0.05", "--no-limb-layers",
+                           "--torso-layers", "1"}),
+            0);
+  ::testing::internal::GetCapturedStdout();
+  const TrackingResultInfo info = ReadTrackingResultInfo(dir / "result");
+  ExpectContains(info.options_json, "\"temporal\":\"root_pose\"");
+  ExpectContains(info.options_json, "refine=2x0.05; torso_layers=1; limb_layers=off");
+}
+
+// Input errors found after parsing reach main (which prints them) as InvalidInputError with a
+// message for a person: what was wrong, no check text or source location.
+TEST(Grammar, InputErrorsCarryNoCheckText) {
+  const fs::path never = testing::MakeTempDir() / "never";
+  const auto error_of = [](std::vector<std::string> args) -> std::string {
+    ::testing::internal::CaptureStderr();
+    try {
+      RunMarkerless(std::move(args));
+    } catch (const InvalidInputError& error) {
+      ::testing::internal::GetCapturedStderr();
+      return error.what();
+    }
+    ::testing::internal::GetCapturedStderr();
+    return "no InvalidInputError";
+  };
+  for (const auto& [args, expected] : std::vector<std::pair<std::vector<std::string>, std::string>>{
+           {{"experiment", "--skeleton", "a.asf", "--out", never.string()},
+            "--skeleton needs --motion M.amc"},
+           {{"track", Capture2().string(), "--out", never.string(), "--init", "pose.txt"},
+            "a pose file is .csv"},
+           {{"track", Capture2().string(), "--out", never.string(), "--torso-layers", "10"},
+            "torso layers 10"}}) {
+    const std::string message = error_of(args);
+    EXPECT_THAT(message, HasSubstr(expected));
+    EXPECT_THAT(message, ::testing::Not(HasSubstr("check '")));
+    EXPECT_THAT(message, ::testing::Not(HasSubstr("failed at")));
+  }
+  EXPECT_FALSE(fs::exists(never));
+}
 
 TEST(SynthCommand, FlagsMapOntoTheSynthesisOptions) {
   const fs::path out = testing::MakeTempDir() / "cli";

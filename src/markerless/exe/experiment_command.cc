@@ -10,6 +10,7 @@
 #include "markerless/util/data_path.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
+#include "markerless/util/require.h"
 
 namespace markerless {
 
@@ -26,7 +27,7 @@ std::vector<ExperimentMotion> ExperimentMotionsFromFlags(
   if (motions.empty()) return defaults;
   std::size_t amc = 0;
   for (const std::filesystem::path& motion : motions) amc += LowerExtension(motion) == ".amc";
-  MARKERLESS_CHECK(skeletons.size() == amc || (skeletons.size() == 1 && amc >= 1),
+  MARKERLESS_REQUIRE(skeletons.size() == amc || (skeletons.size() == 1 && amc >= 1),
                    "experiment: {} --skeleton files for {} AMC motions: give one for all, or one "
                    "per AMC motion in order",
                    skeletons.size(), amc);
@@ -91,6 +92,10 @@ int RunExperiment(int argc, char** argv) {
   app.add_option("--seeds", options.seeds, "Seeds per configuration")->capture_default_str();
   app.add_option("--first-seed", options.first_seed, "First seed")->capture_default_str();
   AddFramesFlag(&app, &options.frames, "Capture frames to track");
+  app.add_option("--corrupt", options.corrupt,
+                 "Recovery experiment: PART@FRAME (heading, left_arm, right_arm, left_leg, "
+                 "right_leg), the state put wrong before FRAME in every run; the table counts the "
+                 "runs back under 50 mm 25-30 frames later");
   app.add_option("--rig", options.rig, "Synth rig")->capture_default_str();
   AddSizeFlag(&app, &options.size, "Image size of the synthetic captures:");
   app.add_option("--rate", options.frame_rate_hz, "Capture rate [Hz]")->capture_default_str();
@@ -125,14 +130,14 @@ int RunExperiment(int argc, char** argv) {
   options.command_line = CommandLine("markerless experiment", argc, argv);
   if (options.makehuman_dir.empty() && data) options.makehuman_dir = *data / "makehuman";
   if (motion_files.empty()) {
-    MARKERLESS_CHECK(skeleton_files.empty(), "experiment: --skeleton needs --motion M.amc");
-    MARKERLESS_CHECK(data.has_value(),
+    MARKERLESS_REQUIRE(skeleton_files.empty(), "experiment: --skeleton needs --motion M.amc");
+    MARKERLESS_REQUIRE(data.has_value(),
                      "experiment: the shared data folder {} is missing; give --motion M.amc "
                      "--skeleton S.asf",
                      SharedDataDirSetting().string());
     options.motions = preset == "accuracy" ? AccuracySetMotions(*data) : DefaultExperimentMotions(*data);
   } else {
-    MARKERLESS_CHECK(preset == "walks", "experiment: --preset {} names its own motions; give "
+    MARKERLESS_REQUIRE(preset == "walks", "experiment: --preset {} names its own motions; give "
                      "either --preset or --motion", preset);
   }
   options.motions = ExperimentMotionsFromFlags(motion_files, skeleton_files, options.motions);

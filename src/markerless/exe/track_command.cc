@@ -104,6 +104,9 @@ int RunTrack(int argc, char** argv) {
       ->capture_default_str();
   AddSeedFlag(&app, &annealing.seed);
   AddThreadsFlag(&app, &annealing.threads);
+  app.add_option("--corrupt", options.corrupt,
+                 "Recovery experiments: PART@FRAME (heading, left_arm, right_arm, left_leg, "
+                 "right_leg): before FRAME the state is put wrong (track/state_corruption.h)");
   app.add_option("--log-every", options.log_every,
                  "Log energy (and joint error vs ground truth) every K frames; 0: never")
       ->check(CLI::NonNegativeNumber)

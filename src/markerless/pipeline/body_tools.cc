@@ -28,6 +28,7 @@
 #include "markerless/render/mesh_painter.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
+#include "markerless/util/require.h"
 
 namespace markerless {
 
@@ -164,7 +165,7 @@ nlohmann::json SummariseFile(const std::filesystem::path& path,
     json["angles"] = asf.units.degrees ? "degrees" : "radians";
     AddTrackingDof(asf.skeleton, &json);
   } else if (extension == ".amc") {
-    MARKERLESS_CHECK(!skeleton_for_amc.empty(),
+    MARKERLESS_REQUIRE(!skeleton_for_amc.empty(),
                      "{}: an AMC motion needs its ASF skeleton (--skeleton)", path.string());
     const AsfData asf = ReadAsf(skeleton_for_amc);
     const Motion motion = ReadAmc(path, asf);
@@ -257,11 +258,11 @@ PoseResult WritePose(const PoseOptions& options) {
                        path.string());
   const bool built_in = IsBuiltInSkinSpec(options.body);
   // Flags that would otherwise be silently ignored.
-  MARKERLESS_CHECK(options.skeleton.empty() || built_in || !options.motion.empty(),
+  MARKERLESS_REQUIRE(options.skeleton.empty() || built_in || !options.motion.empty(),
                    "--skeleton '{}' is the ASF of an --motion M.amc, or the skeleton of a "
                    "built-in skin without --motion (a body file has its skeleton)",
                    options.skeleton);
-  MARKERLESS_CHECK(options.frame == 0 || !options.motion.empty(),
+  MARKERLESS_REQUIRE(options.frame == 0 || !options.motion.empty(),
                    "--frame {} needs a --motion (without one the body is shown at its bind pose)",
                    options.frame);
   // The motion (if any) decides the skeleton of built-in bodies; its frame is checked before
@@ -269,7 +270,7 @@ PoseResult WritePose(const PoseOptions& options) {
   std::optional<SkeletonMotion> motion;
   if (!options.motion.empty()) {
     motion = ReadMotionInput(MotionInput{.motion = options.motion, .skeleton = options.skeleton});
-    MARKERLESS_CHECK(options.frame >= 0 && options.frame < motion->motion.NumFrames(),
+    MARKERLESS_REQUIRE(options.frame >= 0 && options.frame < motion->motion.NumFrames(),
                      "frame {} is outside the motion's {} frames (0-based)", options.frame,
                      motion->motion.NumFrames());
   }
@@ -282,7 +283,7 @@ PoseResult WritePose(const PoseOptions& options) {
     body = BuildBody(skeleton, options.body, options.source);
   } else {
     body = LoadBody(options.body);
-    MARKERLESS_CHECK(
+    MARKERLESS_REQUIRE(
         body.skeleton.NumJoints() > 0 && body.skin.weights.NumVertices() == body.skin.NumVertices(),
         "'{}' is a mesh without a skeleton and skin weights, not a body: build one "
         "with `markerless body --body {} --out BODY.glb`",

@@ -11,6 +11,7 @@
 #include "markerless/pipeline/option_values.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
+#include "markerless/util/require.h"
 
 namespace markerless {
 
@@ -59,7 +60,7 @@ ConvertSummary ConvertMotion(const ConvertOptions& options) {
   // The input: --motion (with --skeleton for AMC), or --skeleton S.asf alone (its rest pose).
   std::vector<std::filesystem::path> inputs;
   if (options.motion.empty()) {
-    MARKERLESS_CHECK(LowerExtension(options.skeleton) == ".asf",
+    MARKERLESS_REQUIRE(LowerExtension(options.skeleton) == ".asf",
                      "no motion given: --motion M.bvh, --motion M.amc --skeleton S.asf, or "
                      "--skeleton S.asf alone (its rest pose)");
     inputs = {options.skeleton};

@@ -13,6 +13,7 @@
 #include "markerless/io/capture.h"
 #include "markerless/util/error.h"
 #include "markerless/util/staged_directory.h"
+#include "markerless/util/require.h"
 
 namespace markerless {
 
@@ -65,7 +66,7 @@ void CheckSameBoneLengths(const GroundTruthJoints& truth, const GroundTruthJoint
     const double truth_length = median_length(truth, t[ia], t[ib]);
     const double estimate_length = median_length(estimate, e[ia], e[ib]);
     if (!std::isfinite(truth_length) || !std::isfinite(estimate_length)) continue;
-    MARKERLESS_CHECK(
+    MARKERLESS_REQUIRE(
         std::abs(estimate_length - truth_length) <= std::max(0.030, 0.2 * truth_length),
         "the result's skeleton does not match the ground truth's: segment {}-{} is {:.0f} mm in "
         "{} but {:.0f} mm in {} (track with a body of the subject's proportions)",
@@ -142,7 +143,7 @@ EvalPipelineSummary RunEvalPipeline(const EvalPipelineOptions& options) {
   }
 
   // Estimate.
-  MARKERLESS_CHECK(!info.joints_file.empty(), "{}: names no joints file", result_json.string());
+  MARKERLESS_REQUIRE(!info.joints_file.empty(), "{}: names no joints file", result_json.string());
   const fs::path estimate_file = info.Path(info.joints_file);
   const GroundTruthJoints estimate = ReadGroundTruthJoints(estimate_file);
   if (estimate.NumFrames() != info.frame_count) {

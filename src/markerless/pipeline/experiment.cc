@@ -65,6 +65,13 @@ bool ExperimentOptions::Check(std::string* why) const {
   }
   if (masks != "segment" && masks != "truth")
     return fail(fmt::format("--masks must be segment or truth, not '{}'", masks));
+  if (!corrupt.empty()) {
+    try {
+      ParseCorruption(corrupt);
+    } catch (const InvalidInputError& error) {
+      return fail(error.what());
+    }
+  }
   for (const ExperimentMotion& motion : motions) {
     try {
       MotionInput{.motion = motion.motion, .skeleton = motion.skeleton}.Files();
@@ -113,6 +120,7 @@ nlohmann::json RunToJson(const ExperimentRun& run) {
           {"max_frame_mm", NumberOrNull(run.max_frame_mm)},
           {"frames_over_100mm", run.frames_over_100mm},
           {"fps", run.fps},               {"evaluations", run.evaluations},
+          {"recovery_error_mm", NumberOrNull(run.recovery_error_mm)},
           {"settings", run.settings}};
 }
 
@@ -131,6 +139,7 @@ ExperimentRun RunFromJson(const nlohmann::json& j) {
   run.fps = j.at("fps").get<double>();
   run.evaluations = j.at("evaluations").get<std::int64_t>();
   run.settings = j.at("settings").get<std::string>();
+  if (j.contains("recovery_error_mm")) run.recovery_error_mm = NumberOrNaN(j.at("recovery_error_mm"));
   return run;
 }
 
@@ -178,7 +187,8 @@ std::string RunSettings(const std::string& capture_settings, const ExperimentOpt
                   options.layout.ankles ? "; ankles" : "", options.layout.wrists ? "; wrists" : ""),
       // The paper's filter (no adaptive proposals, no recovery) keeps older fingerprints.
       a.velocity_noise_gain == 0 && !a.recovery.enabled ? std::string()
-                                                        : "; " + RobustnessSettings(a));
+                                                        : "; " + RobustnessSettings(a)) +
+         (options.corrupt.empty() ? std::string() : "; corrupt=" + options.corrupt);
 }
 
 // The skeleton spec of a motion: its ASF, or the BVH itself.
@@ -293,6 +303,7 @@ ExperimentRun TrackAndEvaluate(const ExperimentMotion& motion, const fs::path& c
   track.energy = options.energy;
   track.observation = options.observation;
   track.frames = options.frames;
+  track.corrupt = options.corrupt;
   track.command_line = fmt::format("markerless experiment ({} {} {} seed {})", motion.name, body,
                                    schedule, seed);
   const TrackingPipelineSummary tracked = RunTrackingPipeline(track);
@@ -318,6 +329,17 @@ ExperimentRun TrackAndEvaluate(const ExperimentMotion& motion, const fs::path& c
   run.frames_over_100mm = summary.frames_over_threshold;
   run.fps = tracked.seconds > 0 ? tracked.frames / tracked.seconds : 0.0;
   run.evaluations = tracked.evaluations;
+  if (!options.corrupt.empty()) {
+    const int corrupt_frame = ParseCorruption(options.corrupt).second;
+    double sum = 0;
+    int count = 0;
+    for (const FrameEvaluation& frame : evaluated.evaluation.frames)
+      if (frame.evaluated && frame.frame >= corrupt_frame + 25 && frame.frame <= corrupt_frame + 30) {
+        sum += frame.mpjpe_mm;
+        ++count;
+      }
+    if (count > 0) run.recovery_error_mm = sum / count;
+  }
   run.settings = settings;
   WriteFileAtomically(run_file, [&](std::ostream& out) { out << RunToJson(run).dump(2) << "\n"; });
   return run;
@@ -343,18 +365,27 @@ std::string ExperimentTable(const std::vector<ExperimentRun>& runs) {
   }
   order.insert(order.end(), all_keys.begin(), all_keys.end());
 
+  const bool corrupted = std::any_of(runs.begin(), runs.end(), [](const ExperimentRun& run) {
+    return std::isfinite(run.recovery_error_mm);
+  });
   std::ostringstream table;
   table << "| motion | tracker body | schedule | seeds | frames | joint error [mm] | worst seed "
            "[mm] | root-aligned [mm] | orientation [deg] | worst frame [mm] | frames > 100 mm | "
-           "frames/s |\n"
-        << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+           "frames/s |"
+        << (corrupted ? " back < 50 mm 25-30 frames after the corruption |\n" : "\n")
+        << "|---|---|---|---|---|---|---|---|---|---|---|---|" << (corrupted ? "---|\n" : "\n");
   for (const Key& key : order) {
     const std::vector<const ExperimentRun*>& group = groups[key];
     std::vector<double> mpjpe, aligned, orientation, fps;
     double worst = 0, worst_run = 0;
     int over = 0, frames = 0;
     std::vector<std::uint64_t> seeds;
+    int recovered = 0, corrupted_runs = 0;
     for (const ExperimentRun* run : group) {
+      if (std::isfinite(run->recovery_error_mm)) {
+        ++corrupted_runs;
+        recovered += run->recovery_error_mm < 50.0;
+      }
       mpjpe.push_back(run->mpjpe_mm);
       aligned.push_back(run->root_aligned_mm);
       orientation.push_back(run->orientation_deg);
@@ -372,10 +403,12 @@ std::string ExperimentTable(const std::vector<ExperimentRun>& runs) {
     const bool all = std::get<0>(key) == "all";
     table << fmt::format(
         "| {} | {} | {} | {} | {} | {:.1f} ± {:.1f} | {:.1f} | {:.1f} ± {:.1f} | {:.1f} ± {:.1f} | "
-        "{:.1f} | {} ({:.1f} %) | {:.1f} |\n",
+        "{:.1f} | {} ({:.1f} %) | {:.1f} |",
         all ? "**all**" : std::get<0>(key), std::get<1>(key), std::get<2>(key), seeds.size(),
         frames, m, ms, worst_run, a, as, o, os, worst, over, frames ? 100.0 * over / frames : 0.0,
         f);
+    if (corrupted) table << fmt::format(" {} of {} |", recovered, corrupted_runs);
+    table << "\n";
   }
   return table.str();
 }
@@ -414,12 +447,15 @@ ExperimentSummary RunExperimentPipeline(
           result.table = ExperimentTable(result.runs);
           WriteFileAtomically(options.out / "runs.csv", [&](std::ostream& out) {
             out << "motion,body,schedule,seed,frames,mpjpe_mm,root_aligned_mm,orientation_deg,"
-                   "max_frame_mm,frames_over_100mm,fps,evaluations\n";
+                   "max_frame_mm,frames_over_100mm,fps,evaluations"
+                << (options.corrupt.empty() ? "\n" : ",recovery_error_mm\n");
             for (const ExperimentRun& r : result.runs) {
-              out << fmt::format("{},{},{},{},{},{:.3f},{:.3f},{:.3f},{:.3f},{},{:.3f},{}\n",
+              out << fmt::format("{},{},{},{},{},{:.3f},{:.3f},{:.3f},{:.3f},{},{:.3f},{}",
                                  r.motion, r.body, r.schedule, r.seed, r.frames, r.mpjpe_mm,
                                  r.root_aligned_mm, r.orientation_deg, r.max_frame_mm,
                                  r.frames_over_100mm, r.fps, r.evaluations);
+              if (!options.corrupt.empty()) out << fmt::format(",{:.3f}", r.recovery_error_mm);
+              out << "\n";
             }
           });
         }

@@ -24,6 +24,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -62,6 +63,9 @@ struct ExperimentOptions {
   int seeds = 5;                            // seeds first_seed .. first_seed + seeds - 1
   std::uint64_t first_seed = 1;
   std::string frames;                       // capture frames to track (option_values.h; "": all)
+  // Recovery experiment: "" or PART@FRAME (TrackingPipelineOptions::corrupt) for every run; each
+  // run then reports its mean joint error over frames FRAME+25..FRAME+30 (recovered: < 50 mm).
+  std::string corrupt;
   std::string rig = "ring:4";               // synth rig
   std::string size = "640x480";             // synth image size
   double frame_rate_hz = 60.0;              // capture rate
@@ -93,6 +97,9 @@ struct ExperimentRun {
   int frames_over_100mm = 0;
   double fps = 0;                           // tracked frames per second of wall time
   std::int64_t evaluations = 0;             // likelihood evaluations
+  // With ExperimentOptions::corrupt: mean joint error [mm] over frames FRAME+25..FRAME+30 (those
+  // tracked; NaN without corruption or when none of them was tracked).
+  double recovery_error_mm = std::numeric_limits<double>::quiet_NaN();
   std::string settings;                     // what the run depended on (resuming redoes a run
                                             // whose settings differ)
 };

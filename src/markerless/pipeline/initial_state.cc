@@ -15,6 +15,7 @@
 #include "markerless/io/tracking_result.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
+#include "markerless/util/require.h"
 
 namespace markerless {
 
@@ -71,7 +72,7 @@ std::array<Eigen::Vector3d, kNumEvalJoints> TruthJointsOfFrame(const GroundTruth
   for (int i = 0; i < kNumEvalJoints; ++i) {
     const std::string name = EvalJointName(static_cast<EvalJoint>(i));
     const auto it = std::find(truth.joint_names.begin(), truth.joint_names.end(), name);
-    MARKERLESS_CHECK(it != truth.joint_names.end(),
+    MARKERLESS_REQUIRE(it != truth.joint_names.end(),
                      "the capture's ground-truth joints lack evaluation joint '{}'", name);
     points[i] = truth.positions[frame][it - truth.joint_names.begin()];
   }
@@ -87,7 +88,7 @@ Eigen::VectorXd ReadInitialState(const fs::path& path, const DofLayout& layout) 
     if (states.empty()) throw ParseError(path.string(), 0, "no state row after the header");
     return states.front();
   }
-  MARKERLESS_CHECK(extension == ".json", "--init {}: a pose file is .csv (state.csv format) or .json",
+  MARKERLESS_REQUIRE(extension == ".json", "--init {}: a pose file is .csv (state.csv format) or .json",
                    path.string());
   const std::string text = ReadFileToString(path);
   nlohmann::json root;

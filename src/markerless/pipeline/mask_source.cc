@@ -2,6 +2,7 @@
 
 #include "markerless/image/image_io.h"
 #include "markerless/util/error.h"
+#include "markerless/util/require.h"
 
 namespace markerless {
 
@@ -22,7 +23,7 @@ MaskSource::MaskSource(const Capture& capture, const std::string& kind,
     }
   }
   if (kind_ == "capture") {
-    MARKERLESS_CHECK(capture.manifest().masks.present(),
+    MARKERLESS_REQUIRE(capture.manifest().masks.present(),
                      "--masks capture: capture {} has no masks (capture.json \"masks\"); run "
                      "`markerless segment` first",
                      capture.dir().string());
@@ -33,7 +34,7 @@ MaskSource::MaskSource(const Capture& capture, const std::string& kind,
                        capture.dir().string());
     segmenter_ = std::make_unique<CaptureSegmenter>(capture, segmenter_options);
   } else if (kind_ == "truth") {
-    MARKERLESS_CHECK(capture.HasGroundTruthMasks(),
+    MARKERLESS_REQUIRE(capture.HasGroundTruthMasks(),
                      "--masks truth: capture {} has no ground-truth masks",
                      capture.dir().string());
   } else {

@@ -2,22 +2,23 @@
 
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
+#include "markerless/util/require.h"
 
 namespace markerless {
 
 std::vector<std::filesystem::path> MotionInput::Files() const {
-  MARKERLESS_CHECK(!motion.empty(), "no motion given (--motion M.bvh, or --motion M.amc "
+  MARKERLESS_REQUIRE(!motion.empty(), "no motion given (--motion M.bvh, or --motion M.amc "
                                     "--skeleton S.asf)");
   const std::string extension = LowerExtension(motion);
   if (extension == ".bvh") {
-    MARKERLESS_CHECK(skeleton.empty(),
+    MARKERLESS_REQUIRE(skeleton.empty(),
                      "--skeleton '{}' is not used with a BVH motion (the BVH has its own "
                      "skeleton); leave it out",
                      skeleton.string());
     return {motion};
   }
   if (extension == ".amc") {
-    MARKERLESS_CHECK(LowerExtension(skeleton) == ".asf",
+    MARKERLESS_REQUIRE(LowerExtension(skeleton) == ".asf",
                      "the AMC motion '{}' needs its ASF skeleton (--skeleton S.asf)",
                      motion.string());
     return {skeleton, motion};

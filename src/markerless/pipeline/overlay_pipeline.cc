@@ -16,6 +16,7 @@
 #include "markerless/pipeline/option_values.h"
 #include "markerless/util/error.h"
 #include "markerless/util/staged_directory.h"
+#include "markerless/util/require.h"
 
 namespace markerless {
 
@@ -60,7 +61,7 @@ std::vector<int> ParseOverlayFrames(const std::string& text, const std::vector<i
   const std::string_view spec = Trim(text);
   if (spec.empty()) return {};
   if (spec.find(',') == std::string_view::npos) {
-    MARKERLESS_CHECK(!tracked.empty(), "{}: the result has no tracked frames", flag);
+    MARKERLESS_REQUIRE(!tracked.empty(), "{}: the result has no tracked frames", flag);
     const FrameRange range =
         ParseFrameRange(std::string(spec), FrameRange{tracked.front(), tracked.back()}, flag);
     std::vector<int> frames;

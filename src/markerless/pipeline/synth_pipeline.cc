@@ -11,6 +11,7 @@
 #include "markerless/pipeline/motion_input.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
+#include "markerless/util/require.h"
 
 namespace markerless {
 namespace {
@@ -29,7 +30,7 @@ LoadedMotion LoadMotion(const SynthPipelineOptions& options) {
     walk.duration_s = options.walk_seconds;
     walk.frame_rate_hz = 120.0;  // like the CMU captures, so 120 -> 60 Hz subsampling is the default
     walk.path_radius_m = 1.0;    // a circle about the origin: stays inside the preset rings
-    MARKERLESS_CHECK(walk.Check(), "--walk-seconds {} is not a valid walk length",
+    MARKERLESS_REQUIRE(walk.Check(), "--walk-seconds {} is not a valid walk length",
                      options.walk_seconds);
     loaded.data.motion = MakeWalkMotion(loaded.data.skeleton, walk);
     loaded.description = fmt::format("built-in walk ({} s at 120 Hz, 1 m circle) on skeleton {}",

@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <utility>
 #include <vector>
@@ -16,12 +17,14 @@
 #include "markerless/io/bvh.h"
 #include "markerless/io/tracking_result.h"
 #include "markerless/pipeline/initial_state.h"
+#include "markerless/track/state_corruption.h"
 #include "markerless/pipeline/mask_source.h"
 #include "markerless/pipeline/option_values.h"
 #include "markerless/util/data_path.h"
 #include "markerless/util/error.h"
 #include "markerless/util/staged_directory.h"
 #include "markerless/util/timer.h"
+#include "markerless/util/require.h"
 
 namespace markerless {
 
@@ -57,6 +60,7 @@ Json OptionsJson(const TrackingPipelineOptions& options, const AnnealedParticleF
   json["tracking_size"] = options.observation.tracking_size;
   json["contour_truncation"] = options.observation.contour_truncation;
   json["init_max_error_m"] = options.init_max_error_m;
+  if (!options.corrupt.empty()) json["corrupt"] = options.corrupt;
   json["layout_ankles"] = options.layout.ankles;
   json["layout_wrists"] = options.layout.wrists;
   json["layout_spine"] = options.layout.spine;
@@ -65,6 +69,24 @@ Json OptionsJson(const TrackingPipelineOptions& options, const AnnealedParticleF
 
 
 }  // namespace
+
+std::pair<StateCorruption, int> ParseCorruption(const std::string& spec) {
+  const std::size_t at = spec.find('@');
+  MARKERLESS_REQUIRE(at != std::string::npos && at > 0 && at + 1 < spec.size(),
+                     "--corrupt '{}': expected PART@FRAME, e.g. heading@60 (PART: heading, "
+                     "left_arm, right_arm, left_leg, right_leg)",
+                     spec);
+  const StateCorruption part = StateCorruptionFromName(spec.substr(0, at));
+  const std::string frame_text = spec.substr(at + 1);
+  int frame = -1;
+  const auto [end, error] =
+      std::from_chars(frame_text.data(), frame_text.data() + frame_text.size(), frame);
+  MARKERLESS_REQUIRE(error == std::errc() && end == frame_text.data() + frame_text.size() &&
+                         frame >= 0,
+                     "--corrupt '{}': the frame '{}' is not a capture frame index (0, 1, ...)",
+                     spec, frame_text);
+  return {part, frame};
+}
 
 bool TrackingPipelineOptions::Check(std::string* why) const {
   const auto fail = [why](std::string message) {
@@ -78,6 +100,13 @@ bool TrackingPipelineOptions::Check(std::string* why) const {
       !observation.Check(&reason))
     return fail(reason);
   if (log_every < 0) return fail(fmt::format("--log-every {} is negative", log_every));
+  if (!corrupt.empty()) {
+    try {
+      ParseCorruption(corrupt);
+    } catch (const InvalidInputError& error) {
+      return fail(error.what());
+    }
+  }
   if (!(std::isfinite(init_max_error_m) && init_max_error_m > 0))
     return fail(fmt::format("init_max_error_m {} is not positive", init_max_error_m));
   return true;
@@ -86,7 +115,7 @@ bool TrackingPipelineOptions::Check(std::string* why) const {
 BodyModel LoadTrackingBody(const TrackingPipelineOptions& options, const Capture& capture,
                            std::string* description) {
   if (!IsBuiltInSkinSpec(options.body)) {
-    MARKERLESS_CHECK(options.skeleton.empty(),
+    MARKERLESS_REQUIRE(options.skeleton.empty(),
                      "--skeleton only applies to a built-in skin (procedural, cylinders, "
                      "makehuman), not to the body file '{}'",
                      options.body);
@@ -176,11 +205,11 @@ TrackingPipelineSummary RunTrackingPipeline(
   if (init.empty()) init = truth ? "truth" : "standing";
   std::optional<Eigen::VectorXd> initial_state;
   if (init == "truth") {
-    MARKERLESS_CHECK(truth.has_value(), "--init truth: capture {} has no ground-truth joints",
+    MARKERLESS_REQUIRE(truth.has_value(), "--init truth: capture {} has no ground-truth joints",
                      capture.dir().string());
     const auto target = TruthJointsOfFrame(*truth, first_frame);
     for (int i = 0; i < kNumEvalJoints; ++i)
-      MARKERLESS_CHECK(target[i].allFinite(),
+      MARKERLESS_REQUIRE(target[i].allFinite(),
                        "--init truth: the ground truth of frame {} of capture {} lacks joint '{}' "
                        "(missing); start at another frame (--frames) or use --init standing",
                        first_frame, capture.dir().string(), EvalJointName(static_cast<EvalJoint>(i)));
@@ -203,6 +232,14 @@ TrackingPipelineSummary RunTrackingPipeline(
     initial_state = ReadInitialState(init, body.layout);
   }
   if (initial_state) filter.Initialise(*initial_state);  // InvalidInputError outside the limits
+  std::optional<std::pair<StateCorruption, int>> corruption;
+  if (!options.corrupt.empty()) {
+    corruption = ParseCorruption(options.corrupt);
+    MARKERLESS_REQUIRE(corruption->second > first_frame && corruption->second <= last_frame,
+                       "--corrupt {}: frame {} is not among the tracked frames {}..{} after the "
+                       "first",
+                       options.corrupt, corruption->second, first_frame, last_frame);
+  }
   result.init = init == "truth" || init == "standing" ? init : "file";
 
   // Everything is valid: stage the output.
@@ -252,6 +289,12 @@ TrackingPipelineSummary RunTrackingPipeline(
       }
       if (frame == first_frame && !initial_state) {
         filter.InitialiseStanding(observations, capture.manifest().world_up);
+      }
+      if (corruption && frame == corruption->second) {
+        spdlog::info("frame {}: the state is put wrong ({}) before tracking it", frame,
+                     StateCorruptionName(corruption->first));
+        filter.Initialise(CorruptState(body.skeleton, body.layout, tracked.states.back(),
+                                       corruption->first, capture.manifest().world_up));
       }
       FrameEstimate estimate;
       if (observations.NumUsable() == 0 && !tracked.states.empty()) {

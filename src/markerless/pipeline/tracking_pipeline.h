@@ -40,6 +40,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include "markerless/body/body_model.h"
 #include "markerless/body/tracking_layout.h"
@@ -47,6 +48,7 @@
 #include "markerless/segment/capture_segmenter.h"
 #include "markerless/track/energy.h"
 #include "markerless/track/observation.h"
+#include "markerless/track/state_corruption.h"
 #include "markerless/track/tracker.h"
 
 namespace markerless {
@@ -72,6 +74,11 @@ struct TrackingPipelineOptions {
   ObservationOptions observation;     // tracking resolution
   CaptureSegmenterOptions segmenter;  // for masks segmented on the fly (threads = annealing's)
   int log_every = 0;                  // log an info line every this many frames (0: never)
+  // Recovery experiments (track/state_corruption.h): "" (none) or PART@FRAME, e.g. heading@60 —
+  // before that capture frame is tracked, the filter is re-initialised at the previous estimate
+  // put wrong by PART (heading, left_arm, right_arm, left_leg, right_leg); FRAME must be tracked
+  // and not the first tracked frame.
+  std::string corrupt;
   std::string command_line;           // recorded in result.json's provenance
 
   // False (with the reason in *why) for an empty capture or out, bad tracker settings, a
@@ -105,6 +112,9 @@ struct TrackingPipelineSummary {
   std::optional<double> max_joint_error_m;   // worst frame's mean joint error
   std::string ToString() const;       // one line for the terminal
 };
+
+// PART@FRAME of TrackingPipelineOptions::corrupt; InvalidInputError naming the spec otherwise.
+std::pair<StateCorruption, int> ParseCorruption(const std::string& spec);
 
 // The body the tracker uses (see the file comment) and a description of where it came from.
 BodyModel LoadTrackingBody(const TrackingPipelineOptions& options, const Capture& capture,

@@ -78,7 +78,10 @@ TEST(TrackingPipelineTest, WritesEveryOutputAndTracksCloseToTheTruth) {
   EXPECT_EQ(result.frames, 4);
   EXPECT_EQ(result.masks, "truth");
   EXPECT_EQ(result.init, "truth");
-  EXPECT_EQ(result.evaluations, 4 * (30 * 3 + 1));
+  // N M + 1 per frame, plus at most 3 refinement rounds of 2 D + 2 (D = 28: 25 DOF + mid-spine)
+  // and the refined state's energy.
+  EXPECT_GE(result.evaluations, 4 * (30 * 3 + 1));
+  EXPECT_LE(result.evaluations, 4 * (30 * 3 + 1 + 3 * (2 * 28 + 2) + 1));
   // The tracker body is built on the actor's own skeleton (ground_truth/body.glb): exact fit.
   ExpectContains(result.body, "ground_truth/body.glb");
   EXPECT_LT(result.init_error_m, 1e-3);
@@ -269,6 +272,34 @@ TEST(TrackingPipelineTest, FramesOutOfRangeAreAnErrorBeforeAnythingIsWritten) {
   ExpectContains(message, "--frames 5:99");
   ExpectContains(message, "0..7");
   EXPECT_FALSE(fs::exists(dir / "result"));
+}
+
+// --corrupt PART@FRAME re-initialises the filter at the previous estimate put wrong: the frame's
+// error jumps (the heading turned by 180 degrees is far off), it is recorded in the options, and
+// bad specs are errors before anything is written.
+TEST(TrackingPipelineTest, CorruptPutsTheStateWrongBeforeTheFrame) {
+  const fs::path dir = testing::MakeTempDir();
+  TrackingPipelineOptions options = FastOptions(Capture2(), dir / "result");
+  options.annealing.recovery.enabled = false;
+  const TrackingPipelineSummary plain = RunTrackingPipeline(options);
+  options.out = dir / "corrupted";
+  options.corrupt = "heading@2";
+  const TrackingPipelineSummary corrupted = RunTrackingPipeline(options);
+  ASSERT_TRUE(plain.max_joint_error_m && corrupted.max_joint_error_m);
+  EXPECT_GT(*corrupted.max_joint_error_m, *plain.max_joint_error_m + 0.1)
+      << plain.ToString() << " / " << corrupted.ToString();
+  ExpectContains(ReadTrackingResultInfo(dir / "corrupted").options_json, "\"corrupt\":\"heading@2\"");
+  for (const auto& [spec, expected] : std::vector<std::pair<std::string, std::string>>{
+           {"heading", "expected PART@FRAME"},
+           {"torso@2", "unknown state corruption 'torso'"},
+           {"heading@x", "the frame 'x'"},
+           {"heading@0", "not among the tracked frames 0..3 after the first"},
+           {"left_arm@4", "not among the tracked frames 0..3"}}) {
+    options.out = dir / "never";
+    options.corrupt = spec;
+    ExpectContains(ErrorOf<InvalidInputError>([&] { RunTrackingPipeline(options); }), expected);
+    EXPECT_FALSE(fs::exists(dir / "never")) << spec;
+  }
 }
 
 TEST(TrackingPipelineTest, NegativeOrNonFiniteInitialStddevIsAClearError) {

@@ -97,16 +97,19 @@ const char* TemporalModelName(TemporalModel model) {
       return "constant";
     case TemporalModel::kRootVelocity:
       return "root";
+    case TemporalModel::kRootPoseVelocity:
+      return "root_pose";
   }
   return "unknown";
 }
 
 TemporalModel TemporalModelFromName(const std::string& name) {
   for (const TemporalModel model : {TemporalModel::kZeroVelocity, TemporalModel::kConstantVelocity,
-                                    TemporalModel::kRootVelocity}) {
+                                    TemporalModel::kRootVelocity,
+                                    TemporalModel::kRootPoseVelocity}) {
     if (name == TemporalModelName(model)) return model;
   }
-  MARKERLESS_THROW(InvalidInputError, "unknown temporal model '{}' (zero, constant or root)", name);
+  MARKERLESS_THROW(InvalidInputError, "unknown temporal model '{}' (zero, constant, root or root_pose)", name);
 }
 
 bool AnnealingOptions::Check(std::string* why) const {
@@ -130,21 +133,46 @@ bool AnnealingOptions::Check(std::string* why) const {
   if (threads < 0) return fail(fmt::format("threads {} must be >= 0", threads));
   if (!std::isfinite(velocity_noise_gain) || velocity_noise_gain < 0)
     return fail(fmt::format("velocity noise gain {} must be finite and >= 0", velocity_noise_gain));
+  if (!std::isfinite(limb_stddev_scale) || limb_stddev_scale <= 0)
+    return fail(fmt::format("limb stddev scale {} must be finite and > 0", limb_stddev_scale));
+  if (torso_layers < 0 || (torso_layers > 0 && torso_layers >= layers))
+    return fail(fmt::format("torso layers {} outside [1, {}] (0: half the layers)", torso_layers,
+                            layers - 1));
+  if (!refine.Check(why)) return false;
   if (!recovery.Check(why)) return false;
   return true;
 }
 
 std::string RobustnessSettings(const AnnealingOptions& options) {
   const RecoveryOptions& r = options.recovery;
-  if (!r.enabled) return fmt::format("velocity_noise={}; recovery=off", options.velocity_noise_gain);
+  std::string schedule;
+  if (options.refine.rounds > 0)
+    schedule += fmt::format("; refine={}x{}", options.refine.rounds, options.refine.rotation_step);
+  if (options.hierarchical && (options.limb_layers || options.torso_layers > 0))
+    schedule += fmt::format("; torso_layers={}; limb_layers={}", options.torso_layers,
+                           options.limb_layers ? fmt::format("on scale={}", options.limb_stddev_scale)
+                                               : std::string("off"));
+  if (!r.enabled)
+    return fmt::format("velocity_noise={}{}; recovery=off", options.velocity_noise_gain, schedule);
   // (the diagnosis alone changes no estimate)
   return fmt::format(
-      "velocity_noise={}; recovery=on attempts={} candidates={} refine_layers={} spread={} "
+      "velocity_noise={}{}; recovery=on attempts={} candidates={} refine_layers={} spread={} "
       "min_gain={} heading={} retry_frames={} part_threshold={} unexplained_threshold={} "
       "min_part_pixels={}",
-      options.velocity_noise_gain, r.max_attempts, r.candidates, r.refine_layers, r.spread,
+      options.velocity_noise_gain, schedule, r.max_attempts, r.candidates, r.refine_layers, r.spread,
       r.min_gain, r.heading ? 1 : 0, r.retry_frames, r.diagnostics.off_threshold,
       r.diagnostics.unexplained_threshold, r.diagnostics.min_part_pixels);
+}
+
+bool RefineOptions::Check(std::string* why) const {
+  const auto fail = [&](std::string text) {
+    if (why) *why = std::move(text);
+    return false;
+  };
+  if (rounds < 0 || rounds > 8) return fail(fmt::format("refine rounds {} outside [0, 8]", rounds));
+  if (!std::isfinite(rotation_step) || rotation_step <= 0)
+    return fail(fmt::format("refine rotation step {} must be finite and > 0", rotation_step));
+  return true;
 }
 
 bool RecoveryOptions::Check(std::string* why) const {
@@ -214,15 +242,15 @@ struct AnnealedParticleFilter::Impl {
         serial_scratch(model) {}
 
   // Perturbs particle i of a layer from parent row `parent` (in `source`); see Track.
+  // `moves`: the layer's DOF mask (layer_moves).
   void SampleParticle(const ParticleMatrix& source, int parent, int i, int frame, int layer,
-                      double scale, int stage, const Eigen::VectorXd* velocity) {
+                      double scale, const std::vector<char>& moves, const Eigen::VectorXd* velocity) {
     RandomStream random(options.seed, StreamId(frame, layer, i));
     const int dofs = layout.Size();
     for (int d = 0; d < dofs; ++d) {
       double value = source(parent, d);
       if (velocity) value += (*velocity)[d];
-      if (stage == 0 || dof_stage[d] == stage)
-        value += scale * frame_stddev[d] * random.Normal();
+      if (moves[d]) value += scale * frame_stddev[d] * random.Normal();
       current(i, d) = Constrain(info[d], value);
     }
   }
@@ -232,6 +260,8 @@ struct AnnealedParticleFilter::Impl {
   void Anneal(const FrameObservations& obs, int frame, const Eigen::VectorXd* velocity,
               FrameEstimate* estimate);
   void ComputeEstimate(const FrameObservations& obs, FrameEstimate* estimate);
+  // Refinement (tracker.h file comment); updates *estimate and shifts `particles`.
+  void Refine(const FrameObservations& obs, FrameEstimate* estimate);
   // Energies of the first `rows` rows of `set` (parallel, per-thread scratch).
   void EvaluateRows(const FrameObservations& obs, const ParticleMatrix& set, int rows,
                     std::vector<double>* out);
@@ -246,6 +276,13 @@ struct AnnealedParticleFilter::Impl {
                       const Eigen::VectorXd& refine_stddev,
                       const std::function<void(int, RandomStream&, Eigen::Ref<Eigen::RowVectorXd>)>&
                           draw);
+  // The refinement's pattern search (tracker.h file comment) from `start` (energy start_energy).
+  SearchResult PatternSearch(const FrameObservations& obs, const Eigen::VectorXd& start,
+                             double start_energy);
+  // b - a for DOF d (wrapped for circular DOFs).
+  double Difference(int d, double b, double a) const {
+    return info[d].kind == DofKind::kCircular ? WrapAngle(b - a) : b - a;
+  }
   SearchResult SearchLimb(const FrameObservations& obs, int frame, int part,
                           const Eigen::VectorXd& base);
   SearchResult SearchHeading(const FrameObservations& obs, int frame, const Eigen::VectorXd& base);
@@ -269,6 +306,9 @@ struct AnnealedParticleFilter::Impl {
   std::vector<DofInfo> info;
   std::vector<RotationGroup> groups;
   std::vector<int> dof_stage;  // 1 or 2 per DOF
+  // The schedule, per layer m: which DOFs it perturbs, and the stddev factor of its step.
+  std::vector<std::vector<char>> layer_moves;
+  std::vector<double> layer_scale;
   Eigen::VectorXd frame_stddev;  // first-layer stddev of the frame being tracked (adaptive)
   Eigen::VectorXd stddev_cap;    // its per-DOF cap
   BodyPartition partition;
@@ -277,6 +317,8 @@ struct AnnealedParticleFilter::Impl {
   std::array<int, kNumTrackedParts + 1> retry_after{};  // tracked-frame count before the next try
   int tracked_frames = 0;
   ParticleMatrix search, search_parent;
+  ParticleMatrix refine_set;
+  std::vector<double> refine_energies;
   std::vector<double> search_energies, search_weights;
   std::vector<int> search_indices;
 
@@ -297,22 +339,18 @@ void AnnealedParticleFilter::Impl::Anneal(const FrameObservations& obs, int fram
                                           FrameEstimate* estimate) {
   const int n = options.particles, m_total = options.layers;
   const double alpha = options.survival_rate;
-  const int stage1_layers = options.hierarchical ? (m_total + 1) / 2 : m_total;
   estimate->layers.assign(m_total, LayerStats{});
   Timer timer;
   for (int m = 0; m < m_total; ++m) {
-    // Schedule: flat -> every DOF, sigma_0 alpha^(m/2); hierarchical -> stage 1 for the first
-    // ceil(M/2) layers, then stage 2, each restarting at sigma_0.
-    const int stage = options.hierarchical ? (m < stage1_layers ? 1 : 2) : 0;
-    const int step = (options.hierarchical && m >= stage1_layers) ? m - stage1_layers : m;
-    const double scale = std::pow(alpha, 0.5 * step);
+    const std::vector<char>& moves = layer_moves[m];
+    const double scale = layer_scale[m];
 
     timer.Restart();
     if (m == 0) {
       arena.execute([&] {
         tbb::parallel_for(tbb::blocked_range<int>(0, n, 4), [&](const tbb::blocked_range<int>& r) {
           for (int i = r.begin(); i < r.end(); ++i)
-            SampleParticle(particles, i, i, frame, m, scale, stage, velocity);
+            SampleParticle(particles, i, i, frame, m, scale, moves, velocity);
         });
       });
     } else {
@@ -320,7 +358,7 @@ void AnnealedParticleFilter::Impl::Anneal(const FrameObservations& obs, int fram
       arena.execute([&] {
         tbb::parallel_for(tbb::blocked_range<int>(0, n, 4), [&](const tbb::blocked_range<int>& r) {
           for (int i = r.begin(); i < r.end(); ++i)
-            SampleParticle(parent, indices[i], i, frame, m, scale, stage, nullptr);
+            SampleParticle(parent, indices[i], i, frame, m, scale, moves, nullptr);
         });
       });
     }
@@ -356,6 +394,83 @@ void AnnealedParticleFilter::Impl::Anneal(const FrameObservations& obs, int fram
 
   // The next frame starts from the resampled last layer (indices from the last resampling).
   for (int i = 0; i < n; ++i) particles.row(i) = current.row(indices[i]);
+}
+
+AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::PatternSearch(
+    const FrameObservations& obs, const Eigen::VectorXd& start, double start_energy) {
+  const RefineOptions& r = options.refine;
+  const int dofs = layout.Size();
+  SearchResult result;
+  result.state = start;
+  result.energy = start_energy;
+  Eigen::VectorXd& x = result.state;
+  double& e = result.energy;
+  refine_set.resize(2 * dofs + 2, dofs);
+  refine_energies.resize(2 * dofs + 2);
+  for (int round = 0; round < r.rounds; ++round) {
+    const double factor = std::ldexp(1.0, -round);
+    for (int d = 0; d < dofs; ++d) {
+      const double step = factor * r.rotation_step * (info[d].rotation ? 1.0 : 0.25);
+      for (int sign = 0; sign < 2; ++sign) {
+        Eigen::Ref<Eigen::RowVectorXd> row = refine_set.row(2 * d + sign);
+        row = x.transpose();
+        row[d] = Constrain(info[d], x[d] + (sign == 0 ? step : -step));
+      }
+    }
+    EvaluateRows(obs, refine_set, 2 * dofs, &refine_energies);
+    result.evaluations += 2 * dofs;
+    Eigen::VectorXd delta = Eigen::VectorXd::Zero(dofs);
+    int best_row = -1;
+    double best_single = e;
+    for (int d = 0; d < dofs; ++d) {
+      const int row = refine_energies[2 * d] <= refine_energies[2 * d + 1] ? 2 * d : 2 * d + 1;
+      if (!(refine_energies[row] < e)) continue;
+      delta[d] = Difference(d, refine_set(row, d), x[d]);
+      if (refine_energies[row] < best_single) {
+        best_single = refine_energies[row];
+        best_row = row;
+      }
+    }
+    if (best_row < 0) continue;  // no move lowers E at this step: try smaller steps
+    for (int k = 0; k < 2; ++k) {
+      Eigen::Ref<Eigen::RowVectorXd> row = refine_set.row(k);
+      for (int d = 0; d < dofs; ++d)
+        row[d] = Constrain(info[d], x[d] + (k == 0 ? 1.0 : 0.5) * delta[d]);
+    }
+    EvaluateRows(obs, refine_set, 2, &refine_energies);
+    result.evaluations += 2;
+    if (refine_energies[0] <= refine_energies[1] && refine_energies[0] < best_single) {
+      x = refine_set.row(0).transpose();
+      e = refine_energies[0];
+    } else if (refine_energies[1] < best_single) {
+      x = refine_set.row(1).transpose();
+      e = refine_energies[1];
+    } else {
+      const int d = best_row / 2;
+      x[d] = Constrain(info[d], x[d] + delta[d]);
+      e = best_single;
+    }
+  }
+  return result;
+}
+
+void AnnealedParticleFilter::Impl::Refine(const FrameObservations& obs, FrameEstimate* estimate) {
+  if (options.refine.rounds <= 0) return;
+  const int evaluations_before = estimate->evaluations;
+  const int dofs = layout.Size();
+  const Eigen::VectorXd start = estimate->state;
+  const SearchResult found = PatternSearch(obs, start, estimate->energy);
+  estimate->evaluations += found.evaluations;
+  if (found.energy < estimate->energy) {
+    estimate->state = found.state;
+    estimate->energy = EnergyOfState(obs, found.state, &estimate->terms);
+    ++estimate->evaluations;
+    for (int i = 0; i < particles.rows(); ++i)
+      for (int d = 0; d < dofs; ++d)
+        particles(i, d) =
+            Constrain(info[d], particles(i, d) + Difference(d, found.state[d], start[d]));
+  }
+  estimate->refine_evaluations = estimate->evaluations - evaluations_before;
 }
 
 void AnnealedParticleFilter::Impl::ComputeEstimate(const FrameObservations& obs,
@@ -598,6 +713,7 @@ void AnnealedParticleFilter::Impl::Recover(const FrameObservations& obs, int fra
   const auto attempt = [&](int slot, const SearchResult& found, const char* what) {
     estimate->evaluations += found.evaluations;
     estimate->recovery_evaluations += found.evaluations;
+
     if (found.state.size() > 0 && found.energy < estimate->energy - recovery.min_gain) {
       accept(found, what);
       return true;
@@ -719,6 +835,46 @@ AnnealedParticleFilter::AnnealedParticleFilter(const BodyModel& body,
   }
   s.frame_stddev = s.options.initial_stddev;
   s.partition = MakeBodyPartition(s.model, s.layout, s.energy.render_triangles());
+
+  // The schedule. Flat: every DOF, stddev sigma_0 sqrt(alpha)^m. Hierarchical: stage 1 for the
+  // first T layers (T = torso_layers, or ceil(M/2)), then stage 2, each stage restarting at
+  // sigma_0; with limb layers each stage-2 layer moves one limb (file comment).
+  const int m_total = s.options.layers;
+  const double root_alpha = std::sqrt(s.options.survival_rate);
+  const int torso_layers = !s.options.hierarchical ? m_total
+                           : s.options.torso_layers > 0 ? s.options.torso_layers
+                                                        : (m_total + 1) / 2;
+  bool limb_layers = s.options.hierarchical && s.options.limb_layers;
+  if (limb_layers) {
+    for (int d = 0; d < dofs; ++d)
+      if (s.dof_stage[d] == 2 && s.partition.dof_part[d] == static_cast<int>(TrackedPart::kTorso))
+        limb_layers = false;
+    if (!limb_layers)
+      spdlog::warn("tracker: body '{}' has limb DOFs outside the four limbs of its partition; the "
+                   "limb layers move every limb together",
+                   body.name);
+  }
+  std::array<int, kNumTrackedParts> visits{};
+  for (int m = 0; m < m_total; ++m) {
+    std::vector<char> moves(dofs, 0);
+    double scale = 1.0;
+    if (!s.options.hierarchical) {
+      std::fill(moves.begin(), moves.end(), 1);
+      scale = std::pow(root_alpha, m);
+    } else if (m < torso_layers) {
+      for (int d = 0; d < dofs; ++d) moves[d] = s.dof_stage[d] == 1;
+      scale = std::pow(root_alpha, m);
+    } else if (!limb_layers) {
+      for (int d = 0; d < dofs; ++d) moves[d] = s.dof_stage[d] == 2;
+      scale = std::pow(root_alpha, m - torso_layers);
+    } else {
+      const int part = 1 + (m - torso_layers) % (kNumTrackedParts - 1);  // arms, then legs
+      for (int d = 0; d < dofs; ++d) moves[d] = s.dof_stage[d] == 2 && s.partition.dof_part[d] == part;
+      scale = s.options.limb_stddev_scale * std::pow(root_alpha, visits[part]++);
+    }
+    s.layer_moves.push_back(std::move(moves));
+    s.layer_scale.push_back(scale);
+  }
   s.diagnoser = std::make_unique<PartDiagnoser>(s.model, s.partition, s.energy.render_triangles(),
                                                 s.options.recovery.diagnostics);
   for (const char* name : {"skullbase", "vc4", "vc7", "vt6", "vl1"})
@@ -793,9 +949,11 @@ FrameEstimate AnnealedParticleFilter::Track(const FrameObservations& observation
     // Adaptive first-layer stddev: max(sigma_0, g |v|), capped, for the DOFs whose motion the
     // temporal model does not predict.
     const auto predicted = [&](int d) {
-      const bool root_translation = s.layout.dofs[d].joint == 0 && !s.info[d].rotation;
+      const bool root = s.layout.dofs[d].joint == 0;
+      const bool root_translation = root && !s.info[d].rotation;
       return s.options.temporal == TemporalModel::kConstantVelocity ||
-             (s.options.temporal == TemporalModel::kRootVelocity && root_translation);
+             (s.options.temporal == TemporalModel::kRootVelocity && root_translation) ||
+             (s.options.temporal == TemporalModel::kRootPoseVelocity && root);
     };
     if (s.options.velocity_noise_gain > 0)
       for (int d = 0; d < s.layout.Size(); ++d)
@@ -804,17 +962,15 @@ FrameEstimate AnnealedParticleFilter::Track(const FrameObservations& observation
             std::max(s.options.initial_stddev[d], s.options.velocity_noise_gain * std::abs(step[d])));
     if (s.options.temporal != TemporalModel::kZeroVelocity) {
       velocity = step;
-      for (int d = 0; d < s.layout.Size(); ++d) {
-        const bool root_translation = s.layout.dofs[d].joint == 0 && !s.info[d].rotation;
-        if (s.options.temporal == TemporalModel::kRootVelocity && !root_translation)
-          (*velocity)[d] = 0.0;
-      }
+      for (int d = 0; d < s.layout.Size(); ++d)
+        if (!predicted(d)) (*velocity)[d] = 0.0;
     }
   }
 
   FrameEstimate estimate;
   estimate.frame = frame_index;
   s.Anneal(observations, frame_index, velocity ? &*velocity : nullptr, &estimate);
+  s.Refine(observations, &estimate);
 
   if (s.estimates.size() == 2) s.estimates.erase(s.estimates.begin());
   s.estimates.push_back(estimate.state);

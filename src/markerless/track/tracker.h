@@ -29,7 +29,12 @@
 // values), the remaining layers only stage 2, each stage starting at sigma_0 and shrinking by
 // alpha per layer; so a frame costs the same N M energy evaluations as the flat schedule. The
 // temporal velocity is applied to all DOFs in the first layer. Hierarchical is the default: on
-// the paper experiment's CMU walks it beats the flat schedule at equal evaluations.
+// the paper experiment's CMU walks it beats the flat schedule at equal evaluations. By default
+// the limb stage's layers go to one limb each (limb layers, below) and every estimate is refined
+// (refinement, below): on CMU boxing 13_17 and dance 05_02 (3 seeds) and the fast walk 16_24
+// (2 seeds; actor = MakeHuman base mesh, tracker = proxy741) they lowered the mean joint error
+// from 86 to 61, 195 to 139 and 29 to 26 mm; on the kick 10_05 (2 seeds) it rose from 46 to
+// 52 mm (README).
 //
 // Lost tracking: a frame is `lost` when its estimate's energy E > 2 median and E > median + 0.1,
 // median = the running median of the last (up to) 15 energies of frames not flagged lost; at
@@ -43,6 +48,23 @@
 // unbounded), for every DOF whose motion the temporal model does not predict (all but the root
 // translation by default); later layers shrink it by alpha as before. A limb that moved fast in the last frame
 // gets proposals wide enough to follow it; one at rest keeps the narrow sigma_0.
+//
+// Limb layers (AnnealingOptions::limb_layers): with the hierarchical schedule the stage-2 layers
+// perturb one limb each, in the order left arm, right arm, left leg, right leg, repeating; the
+// k-th visit of a limb uses stddev limb_stddev_scale sqrt(alpha)^k times the adaptive first-layer
+// stddev. Every particle keeps its other DOFs, so the weights of such a layer compare candidates
+// of that limb alone (a 4-6 DOF search with N particles) instead of all limbs at once, where one
+// limb's gain is masked by the other limbs' noise. Needs the four limbs in the body partition
+// (part_diagnostics.h); otherwise the stage-2 layers move every limb as before (a warning).
+//
+// Refinement (RefineOptions, rounds R > 0): the weighted mean of the last layer averages the
+// particles' noise away, yet it is not a minimum of E. Each round r = 0..R-1 with steps
+// s_d = step_d 2^-r evaluates the 2D single-DOF moves x +- s_d e_d (in parallel; constrained as
+// perturbations are), keeps for every DOF the better direction if it lowers E below E(x), and
+// moves to the best of: all kept moves together (delta), half of them (delta / 2), the single best
+// move. Deterministic (no draws); R (2D + 2) evaluations per frame. The particles the next frame
+// starts from are shifted by the refinement's change, so the cloud keeps its spread around the
+// refined estimate.
 //
 // Failure detection and recovery (RecoveryOptions, part_diagnostics.h): after the annealing the
 // estimate is diagnosed part by part (always, unless diagnose is false: 6 renders per view, well
@@ -81,7 +103,8 @@ namespace markerless {
 // kZeroVelocity: the paper's (x_t = x_{t-1} + noise); kConstantVelocity: every DOF moves on by
 // its last velocity; kRootVelocity: only the root translation does (walking bodies move smoothly,
 // while limb velocities of noisy estimates add noise), every other DOF has zero velocity.
-enum class TemporalModel { kZeroVelocity, kConstantVelocity, kRootVelocity };
+// kRootPoseVelocity: the root translation and the root rotations (turns and spins) do.
+enum class TemporalModel { kZeroVelocity, kConstantVelocity, kRootVelocity, kRootPoseVelocity };
 
 // sigma_0 of each kind of state DOF, from which DefaultInitialStddev builds P_0.
 struct InitialStddevOptions {
@@ -96,7 +119,7 @@ struct InitialStddevOptions {
 struct AnnealingOptions;
 std::string RobustnessSettings(const AnnealingOptions& options);
 
-// "zero" / "constant" / "root", and back (InvalidInputError naming any other name).
+// "zero" / "constant" / "root" / "root_pose", and back (InvalidInputError naming any other name).
 const char* TemporalModelName(TemporalModel model);
 TemporalModel TemporalModelFromName(const std::string& name);
 
@@ -115,6 +138,14 @@ struct RecoveryOptions {
   bool Check(std::string* why = nullptr) const;
 };
 
+// Local refinement of each estimate after the annealing (file comment, "Refinement").
+struct RefineOptions {
+  int rounds = 3;                 // pattern-search rounds (0: off), <= 8
+  double rotation_step = 0.04;    // first round's step of rotation DOFs [rad], > 0; translation
+                                  // DOFs step a quarter of its value in metres (0.04 -> 1 cm)
+  bool Check(std::string* why = nullptr) const;
+};
+
 struct AnnealingOptions {
   int particles = 200;             // N (>= 1)
   int layers = 10;                 // M (>= 1; >= 2 when hierarchical)
@@ -125,6 +156,13 @@ struct AnnealingOptions {
   bool hierarchical = true;        // partitioned annealing (file comment), same total evaluations;
                                    // false: the flat schedule (every DOF in every layer)
   double velocity_noise_gain = 1.0;  // g of the adaptive first-layer stddev (>= 0; 0: sigma_0 only)
+  // Hierarchical only (file comment, "Limb layers"): the stage-2 layers move one limb each, in
+  // turn, starting at limb_stddev_scale x the adaptive sigma_0; torso_layers layers of stage 1
+  // (0: ceil(M/2)).
+  bool limb_layers = true;
+  double limb_stddev_scale = 1.0;  // > 0, finite
+  int torso_layers = 0;            // 0, or 1..M-1
+  RefineOptions refine;              // local refinement of the estimate
   RecoveryOptions recovery;          // failure detection and recovery
   std::uint64_t seed = 1;          // every random draw derives from it
   int threads = 0;                 // worker threads (>= 0); 0: all cores; results identical for any
@@ -163,7 +201,9 @@ struct FrameEstimate {
   double best_energy = 0;
   EnergyTerms terms;            // of state
   std::vector<LayerStats> layers;
-  int evaluations = 0;          // likelihood evaluations spent on this frame (N M + 1)
+  int evaluations = 0;          // likelihood evaluations spent on this frame (N M + 1, plus
+                                // refine_evaluations and recovery_evaluations)
+  int refine_evaluations = 0;   // of `evaluations`, those spent by the refinement
   double seconds = 0;           // wall time of the frame
   // Wall-time split of the frame [s] (sums to about `seconds`).
   double sample_seconds = 0;     // temporal model + perturbation (parallel)
