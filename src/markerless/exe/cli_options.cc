@@ -96,11 +96,12 @@ void AddRobustnessFlags(CLI::App* app, AnnealingOptions* annealing) {
   app->add_option("--refine-step", annealing->refine.rotation_step,
                   "First refinement round's step of the rotations [rad]; translations step a quarter of it in m")
       ->capture_default_str();
-  app->add_flag("--recovery", annealing->recovery.enabled,
-                "Search suspect limbs and the heading from the silhouettes (track/tracker.h); off "
-                "by default: on the CMU boxing take it made the error worse");
+  app->add_flag("--recovery,!--no-recovery", annealing->recovery.enabled,
+                "Search the heading (and with --recovery-attempts > 0 suspect limbs) from the "
+                "silhouettes when a part looks wrong (track/tracker.h); default on");
   app->add_option("--recovery-attempts", annealing->recovery.max_attempts,
-                  "Limb searches per frame at most (0..4)")
+                  "Limb searches per frame at most (0..4; 0: the heading only, the default: on the "
+                  "CMU boxing take limb searches made the error worse)")
       ->capture_default_str();
   app->add_option("--recovery-candidates", annealing->recovery.candidates,
                   "Candidates drawn per recovery search (0: 2 N)")

@@ -74,7 +74,9 @@ BodyModel CommandBody(const fs::path& capture) {
 
 TEST(TrackingPipelineTest, WritesEveryOutputAndTracksCloseToTheTruth) {
   const fs::path dir = testing::MakeTempDir();
-  const TrackingPipelineSummary result = RunTrackingPipeline(FastOptions(Capture2(), dir / "result"));
+  TrackingPipelineOptions options = FastOptions(Capture2(), dir / "result");
+  options.annealing.recovery.enabled = false;  // its searches would add evaluations
+  const TrackingPipelineSummary result = RunTrackingPipeline(options);
   EXPECT_EQ(result.frames, 4);
   EXPECT_EQ(result.masks, "truth");
   EXPECT_EQ(result.init, "truth");

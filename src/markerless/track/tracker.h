@@ -68,21 +68,27 @@
 //
 // Failure detection and recovery (RecoveryOptions, part_diagnostics.h): after the annealing the
 // estimate is diagnosed part by part (always, unless diagnose is false: 6 renders per view, well
-// under 1 % of a frame). With recovery enabled (off by default: on the CMU boxing take it made
-// the error worse, see the README) each suspect limb (or, when foreground is left unexplained
-// or the frame is lost, every limb, worst first), up to max_attempts per frame, gets a wide
-// search: K candidates = the estimate with that limb's DOFs redrawn (half uniformly within the
-// limits, half N(estimate, spread^2) reflected into them), then refine_layers annealing layers of
-// N particles over the limb's DOFs alone (survival rate alpha, stddev spread/2 shrinking by
-// sqrt(alpha)); the best particle replaces the estimate when its energy is lower by more than
-// min_gain. When the torso is suspect or the frame is lost, the heading is searched too: the body
-// turned by 180 degrees (and +-90) about its spine axis through the root, each refined by
-// refine_layers flat layers over every DOF. A recovered estimate replaces every particle (and
-// the velocity history is shifted by the same change, so the root velocity is kept). A part
-// whose search found nothing better is not searched again for retry_frames frames. Recovery
-// draws come from their own stream ids (layers 2048 + 16 attempt + layer), so results stay
-// identical for any thread count; each search costs (K + refine_layers N) evaluations, counted
-// in FrameEstimate::evaluations (about 3 frames' worth at the defaults for two attempts).
+// under 1 % of a frame). With recovery enabled (the default) the heading is searched whenever a
+// part is suspect, foreground is left unexplained or the frame is lost: the body turned by 180
+// degrees (and +-90, +-45) about its spine axis through the root, each hypothesis refined by
+// refine_layers flat layers over every DOF. With max_attempts > 0 (0 by default: on the CMU
+// boxing take the limb searches accepted wrong lower-energy arms more often than they repaired
+// one, and on 07_05, seed 1, the walk was 72 mm off at frame 59 with them, 23 mm on average
+// over frames 0-59 without) each suspect
+// limb (or, when foreground is left unexplained or the frame is lost, every limb, worst first),
+// up to max_attempts per frame, gets a wide search too: K candidates = the estimate with that
+// limb's DOFs redrawn (half uniformly within the limits, half N(estimate, spread^2) reflected
+// into them), then refine_layers annealing layers of N particles over the limb's DOFs alone
+// (survival rate alpha, stddev spread/2 shrinking by sqrt(alpha)). A search's best particle
+// replaces the estimate when its energy is lower by more than min_gain. A recovered estimate
+// replaces every particle (and the velocity history is shifted by the same change, so the root
+// velocity is kept). A part whose search found nothing better is not searched again for
+// retry_frames frames. Recovery draws come from their own stream ids (layers 2048 + 16 attempt +
+// layer), so results stay identical for any thread count; each search costs
+// (K + refine_layers N) evaluations, counted in FrameEstimate::evaluations (the heading searches
+// took 2-5 % of the evaluations on CMU boxing and dance). On 07_05 with the heading turned by
+// 180 degrees at frame 60 the heading search brought 7 of 10 seeds back under 50 mm within 30
+// frames (none without it; 5 of 10 with the limb searches as well; README).
 #pragma once
 
 #include <Eigen/Core>
@@ -126,13 +132,13 @@ TemporalModel TemporalModelFromName(const std::string& name);
 // Failure detection and recovery (file comment).
 struct RecoveryOptions {
   bool diagnose = true;                 // diagnose every estimate (FrameEstimate::diagnostics)
-  bool enabled = false;                 // search suspect parts (needs diagnose)
+  bool enabled = true;                  // search suspect parts (needs diagnose)
   PartDiagnosticsOptions diagnostics;   // when a part is suspect
   int candidates = 0;                   // K candidates per search (0: 2 N)
   int refine_layers = 3;                // annealing layers after the draw (>= 1)
   double spread = 0.6;                  // stddev of the Gaussian half of the draw [rad or m]
   double min_gain = 0.004;              // accept when E drops by more than this (>= 0)
-  int max_attempts = 2;                 // limb searches per frame (0..4)
+  int max_attempts = 0;                 // limb searches per frame (0..4; 0: the heading only)
   bool heading = true;                  // also search the heading (torso suspect or lost)
   int retry_frames = 8;                 // frames before a part whose search failed is tried again
   bool Check(std::string* why = nullptr) const;

@@ -180,7 +180,7 @@ TEST(AnnealedParticleFilter, RootVelocityModelsMoveOnlyTheRootOn) {
     options.temporal = model;
     options.threads = 1;
     options.velocity_noise_gain = 0;   // the same noise on both paths
-    options.recovery.enabled = false;  // (the default) no search moves the single particle
+    options.recovery.enabled = false;  // no search moves the single particle
     options.refine.rounds = 0;         // nor a refinement
     AnnealedParticleFilter filter(scene.body, options);
     filter.Initialise(start);
@@ -333,6 +333,7 @@ TEST(AnnealedParticleFilter, RefinementLowersTheEstimatesEnergy) {
   for (const int rounds : {0, 3}) {
     AnnealingOptions options = SmallOptions();
     options.refine.rounds = rounds;
+    options.recovery.enabled = false;  // a heading search would add evaluations to one run
     AnnealedParticleFilter filter(scene.body, options);
     filter.Initialise(scene.TrueState(motion.Frame(0)));
     estimates.push_back(filter.Track(obs, 2));
@@ -383,6 +384,7 @@ CorruptionResult TrackWithCorruption(const Corruption& corruption, std::uint64_t
   const Motion motion = Walk(0.7);
   AnnealingOptions options = SmallOptions();
   options.recovery.enabled = true;
+  options.recovery.max_attempts = 2;  // the limb searches too
   options.seed = seed;
   AnnealedParticleFilter filter(scene.body, options);
   filter.Initialise(scene.TrueState(motion.Frame(0)));
@@ -473,6 +475,7 @@ TEST(AnnealedParticleFilter, DiagnosesEveryEstimate) {
   }
   AnnealingOptions off = SmallOptions();
   off.recovery.diagnose = false;
+  off.recovery.enabled = false;  // (recovery needs the diagnosis)
   const SequenceResult plain = TrackSequence(Walk(0.2), off, 2);
   EXPECT_TRUE(std::isnan(plain.estimates[0].diagnostics.unexplained));
   EXPECT_EQ(plain.estimates[0].recovery_evaluations, 0);
