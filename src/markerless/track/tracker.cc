@@ -943,9 +943,9 @@ FrameEstimate AnnealedParticleFilter::Track(const FrameObservations& observation
   std::optional<Eigen::VectorXd> velocity;
   s.frame_stddev = s.options.initial_stddev;
   if (s.estimates.size() == 2) {
-    Eigen::VectorXd step = s.estimates[1] - s.estimates[0];
+    Eigen::VectorXd step(s.layout.Size());
     for (int d = 0; d < s.layout.Size(); ++d)
-      if (s.info[d].kind == DofKind::kCircular) step[d] = WrapAngle(step[d]);
+      step[d] = s.Difference(d, s.estimates[1][d], s.estimates[0][d]);
     // Adaptive first-layer stddev: max(sigma_0, g |v|), capped, for the DOFs whose motion the
     // temporal model does not predict.
     const auto predicted = [&](int d) {
@@ -970,7 +970,9 @@ FrameEstimate AnnealedParticleFilter::Track(const FrameObservations& observation
   FrameEstimate estimate;
   estimate.frame = frame_index;
   s.Anneal(observations, frame_index, velocity ? &*velocity : nullptr, &estimate);
+  const Timer refine_timer;
   s.Refine(observations, &estimate);
+  estimate.estimate_seconds += refine_timer.ElapsedSeconds();
 
   if (s.estimates.size() == 2) s.estimates.erase(s.estimates.begin());
   s.estimates.push_back(estimate.state);

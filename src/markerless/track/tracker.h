@@ -215,7 +215,7 @@ struct FrameEstimate {
   double sample_seconds = 0;     // temporal model + perturbation (parallel)
   double energy_seconds = 0;     // particle energies (parallel)
   double weight_seconds = 0;     // lambda solve, weights, statistics, resampling (serial)
-  double estimate_seconds = 0;   // weighted mean + its energy (serial)
+  double estimate_seconds = 0;   // weighted mean + its energy (serial), and the refinement
   bool lost = false;            // energy jumped far above its running level (file comment)
   // Per-part diagnosis of the (final) estimate; empty (NaN) when RecoveryOptions::diagnose is off.
   PartDiagnostics diagnostics;
