@@ -14,6 +14,7 @@ endif()
 
 option(MARKERLESS_BUILD_TESTS "Build the unit tests" ON)
 option(MARKERLESS_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(MARKERLESS_FUZZ "Build the libFuzzer programs (clang; scripts/fuzz.sh)" OFF)
 set(MARKERLESS_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address' (ASan+UBSan) or 'thread' (TSan)")
 
 find_program(CCACHE_PROGRAM ccache)
@@ -35,6 +36,13 @@ elseif(MARKERLESS_SANITIZE STREQUAL "thread")
 elseif(NOT MARKERLESS_SANITIZE STREQUAL "")
   message(FATAL_ERROR "MARKERLESS_SANITIZE must be empty, 'address' or 'thread'")
 endif()
+if(MARKERLESS_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "MARKERLESS_FUZZ needs clang (libFuzzer): CXX=clang++, see scripts/fuzz.sh")
+  endif()
+  # Coverage instrumentation everywhere; only the fuzz_<name> programs link libFuzzer's main.
+  list(APPEND MARKERLESS_SANITIZE_COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
+endif()
 add_compile_options(${MARKERLESS_SANITIZE_COMPILE_OPTIONS})
 add_link_options(${MARKERLESS_SANITIZE_LINK_OPTIONS})
 
@@ -50,6 +58,9 @@ if(MARKERLESS_BUILD_TESTS)
 endif()
 
 add_subdirectory(src/markerless)
+if(MARKERLESS_BUILD_TESTS OR MARKERLESS_FUZZ)
+  add_subdirectory(src/markerless/fuzz)
+endif()
 
 # `cmake --install build --prefix P`: the libraries and headers, the CMake package
 # (find_package(Markerless) with P in CMAKE_PREFIX_PATH) and bin/markerless.

@@ -12,6 +12,9 @@ find_package(CLI11 REQUIRED)
 find_package(assimp REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Threads REQUIRED)
+# toml++ (libtomlplusplus-dev) is used header-only by io/toml_reader.cc alone, so only its
+# include folder is needed (nothing of it reaches the installed package's interface).
+find_path(TOMLPLUSPLUS_INCLUDE_DIR toml++/toml.h REQUIRED)
 if(MARKERLESS_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
+#include <string>
 
 #include "markerless/body/body_builders.h"
 #include "markerless/body/humanoid.h"
@@ -14,6 +16,38 @@ namespace markerless {
 namespace {
 
 // Malformed compressed rows used to be read out of range by Validate (and SkinningModel).
+// Skeletons, layouts and skins come from files (body files, BVH, ASF, meshes): their validation
+// speaks to a person, without the internal check text (found by fuzzing body files).
+TEST(Skeleton, ValidationMessagesCarryNoCheckText) {
+  const auto message_of = [](const std::function<void()>& action) -> std::string {
+    try {
+      action();
+    } catch (const InvalidInputError& error) {
+      return error.what();
+    }
+    ADD_FAILURE() << "no InvalidInputError";
+    return "";
+  };
+  Joint joint;
+  joint.name = "root";
+  joint.parent_from_joint_rest = 2.0 * Eigen::Matrix3d::Identity();
+  const std::string rest = message_of([&] { Skeleton().AddJoint(joint); });
+  EXPECT_NE(rest.find("joint 'root' has a rest orientation that is not a rotation"), std::string::npos)
+      << rest;
+  joint.parent_from_joint_rest.setIdentity();
+  joint.channels = {DofType::kRx, DofType::kRx};
+  const std::string twice = message_of([&] { Skeleton().AddJoint(joint); });
+  EXPECT_NE(twice.find("channel Rx twice"), std::string::npos) << twice;
+  BodyModel body = MakeCylinderBody(MakeSampleHumanoid());
+  body.layout.dofs[0].frame_index = 1000;
+  const std::string layout = message_of([&] { body.Validate(); });
+  EXPECT_NE(layout.find("is not a channel of joint"), std::string::npos) << layout;
+  for (const std::string& message : {rest, twice, layout}) {
+    EXPECT_EQ(message.find("check '"), std::string::npos) << message;
+    EXPECT_EQ(message.find("failed at"), std::string::npos) << message;
+  }
+}
+
 TEST(SkinMesh, ValidateRejectsMalformedWeightRows) {
   const BodyModel body = MakeCylinderBody(MakeSampleHumanoid());
   ASSERT_NO_THROW(body.Validate());

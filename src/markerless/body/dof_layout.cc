@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "markerless/util/error.h"
+#include "markerless/util/require.h"
 
 namespace markerless {
 
@@ -21,7 +22,7 @@ void DofLayout::FrameFromState(const Eigen::Ref<const Eigen::VectorXd>& state,
 }
 
 Eigen::VectorXd DofLayout::SelectState(const Eigen::Ref<const Eigen::VectorXd>& frame) const {
-  MARKERLESS_CHECK(frame.size() == base_frame.size(), "a frame has {} values, the layout expects {}",
+  MARKERLESS_REQUIRE(frame.size() == base_frame.size(), "a frame has {} values, the layout expects {}",
                    frame.size(), base_frame.size());
   Eigen::VectorXd state(Size());
   for (int i = 0; i < Size(); ++i) state[i] = frame[dofs[i].frame_index];
@@ -29,35 +30,35 @@ Eigen::VectorXd DofLayout::SelectState(const Eigen::Ref<const Eigen::VectorXd>& 
 }
 
 void DofLayout::Validate(const Skeleton& skeleton) const {
-  MARKERLESS_CHECK(base_frame.size() == skeleton.NumChannels(),
+  MARKERLESS_REQUIRE(base_frame.size() == skeleton.NumChannels(),
                    "the DOF layout's base frame has {} values, the skeleton {} channels",
                    base_frame.size(), skeleton.NumChannels());
-  MARKERLESS_CHECK(base_frame.allFinite(), "the DOF layout's base frame is not finite");
+  MARKERLESS_REQUIRE(base_frame.allFinite(), "the DOF layout's base frame is not finite");
   std::vector<bool> used(skeleton.NumChannels(), false);
   for (const StateDof& dof : dofs) {
-    MARKERLESS_CHECK(dof.joint >= 0 && dof.joint < skeleton.NumJoints(),
+    MARKERLESS_REQUIRE(dof.joint >= 0 && dof.joint < skeleton.NumJoints(),
                      "DOF '{}' names joint index {} of a {}-joint skeleton", dof.name, dof.joint,
                      skeleton.NumJoints());
     const int first = skeleton.ChannelOffset(dof.joint);
     const int count = static_cast<int>(skeleton.joint(dof.joint).channels.size());
-    MARKERLESS_CHECK(dof.frame_index >= first && dof.frame_index < first + count,
+    MARKERLESS_REQUIRE(dof.frame_index >= first && dof.frame_index < first + count,
                      "DOF '{}' frame index {} is not a channel of joint '{}'", dof.name,
                      dof.frame_index, skeleton.joint(dof.joint).name);
-    MARKERLESS_CHECK(!used[dof.frame_index], "DOF '{}' frees channel {} twice", dof.name,
+    MARKERLESS_REQUIRE(!used[dof.frame_index], "DOF '{}' frees channel {} twice", dof.name,
                      dof.frame_index);
     used[dof.frame_index] = true;
-    MARKERLESS_CHECK(!std::isnan(dof.limits.lower) && !std::isnan(dof.limits.upper) &&
+    MARKERLESS_REQUIRE(!std::isnan(dof.limits.lower) && !std::isnan(dof.limits.upper) &&
                          dof.limits.lower <= dof.limits.upper,
                      "DOF '{}' has limits [{}, {}]", dof.name, dof.limits.lower, dof.limits.upper);
   }
 }
 
 void DofLayout::CheckState(const Eigen::Ref<const Eigen::VectorXd>& state, double tolerance) const {
-  MARKERLESS_CHECK(state.size() == Size(), "a state has {} values, the layout {} DOF", state.size(),
+  MARKERLESS_REQUIRE(state.size() == Size(), "a state has {} values, the layout {} DOF", state.size(),
                    Size());
   for (int i = 0; i < Size(); ++i) {
-    MARKERLESS_CHECK(std::isfinite(state[i]), "DOF '{}' is {}", dofs[i].name, state[i]);
-    MARKERLESS_CHECK(state[i] >= dofs[i].limits.lower - tolerance &&
+    MARKERLESS_REQUIRE(std::isfinite(state[i]), "DOF '{}' is {}", dofs[i].name, state[i]);
+    MARKERLESS_REQUIRE(state[i] >= dofs[i].limits.lower - tolerance &&
                          state[i] <= dofs[i].limits.upper + tolerance,
                      "DOF '{}' = {} is outside its limits [{}, {}]", dofs[i].name, state[i],
                      dofs[i].limits.lower, dofs[i].limits.upper);

@@ -4,6 +4,7 @@
 
 #include "markerless/util/error.h"
 #include "markerless/util/random.h"
+#include "markerless/util/require.h"
 
 namespace markerless {
 
@@ -14,29 +15,29 @@ const char* DofTypeName(DofType type) {
 
 int Skeleton::AddJoint(Joint joint) {
   const int index = NumJoints();
-  MARKERLESS_CHECK(!joint.name.empty(), "joint {} has an empty name", index);
-  MARKERLESS_CHECK(index_by_name_.count(joint.name) == 0, "duplicate joint name '{}'", joint.name);
+  MARKERLESS_REQUIRE(!joint.name.empty(), "joint {} has an empty name", index);
+  MARKERLESS_REQUIRE(index_by_name_.count(joint.name) == 0, "duplicate joint name '{}'", joint.name);
   if (index == 0) {
-    MARKERLESS_CHECK(joint.parent == -1, "the first joint '{}' must be the root (parent -1)",
+    MARKERLESS_REQUIRE(joint.parent == -1, "the first joint '{}' must be the root (parent -1)",
                      joint.name);
   } else {
-    MARKERLESS_CHECK(joint.parent >= 0 && joint.parent < index,
+    MARKERLESS_REQUIRE(joint.parent >= 0 && joint.parent < index,
                      "joint '{}' has parent index {}, which is not an earlier joint", joint.name,
                      joint.parent);
   }
   bool seen[6] = {false, false, false, false, false, false};
   for (DofType type : joint.channels) {
-    MARKERLESS_CHECK(!seen[static_cast<int>(type)], "joint '{}' has channel {} twice", joint.name,
+    MARKERLESS_REQUIRE(!seen[static_cast<int>(type)], "joint '{}' has channel {} twice", joint.name,
                      DofTypeName(type));
     seen[static_cast<int>(type)] = true;
   }
   if (joint.limits.empty()) joint.limits.resize(joint.channels.size());
-  MARKERLESS_CHECK(joint.limits.size() == joint.channels.size(),
+  MARKERLESS_REQUIRE(joint.limits.size() == joint.channels.size(),
                    "joint '{}' has {} limits for {} channels", joint.name, joint.limits.size(),
                    joint.channels.size());
-  MARKERLESS_CHECK(joint.offset_in_parent.allFinite(), "joint '{}' has a non-finite offset",
+  MARKERLESS_REQUIRE(joint.offset_in_parent.allFinite(), "joint '{}' has a non-finite offset",
                    joint.name);
-  MARKERLESS_CHECK(joint.parent_from_joint_rest.allFinite() &&
+  MARKERLESS_REQUIRE(joint.parent_from_joint_rest.allFinite() &&
                        joint.parent_from_joint_rest.isUnitary(1e-6) &&
                        joint.parent_from_joint_rest.determinant() > 0,
                    "joint '{}' has a rest orientation that is not a rotation", joint.name);

@@ -16,7 +16,6 @@ namespace markerless {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Anatomical default ranges [degrees] of the LEFT side's joints, as right-handed rotations about
 // the body axes left (L), up (U) and forward (F) at the rest pose. The right side mirrors U and F

@@ -7,7 +7,7 @@ markerless_add_library(eval
     overlay.cc
   PUBLIC_LINK markerless_track markerless_io markerless_render markerless_camera markerless_body
     markerless_image markerless_util
-  PRIVATE_LINK opencv::imgproc opencv::core TBB::tbb spdlog::spdlog nlohmann_json::nlohmann_json)
+  PRIVATE_LINK opencv::imgproc opencv::core spdlog::spdlog nlohmann_json::nlohmann_json)
 
 markerless_add_test(eval overlay_test SOURCES overlay_test.cc LINK markerless_eval markerless_synth_testing)
 

@@ -1,8 +1,6 @@
 #include "markerless/eval/overlay.h"
 
 #include <fmt/format.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -18,6 +16,7 @@
 #include "markerless/image/image_io.h"
 #include "markerless/image/video_io.h"
 #include "markerless/util/error.h"
+#include "markerless/util/parallel.h"
 #include "markerless/util/timer.h"
 
 namespace markerless {
@@ -642,11 +641,9 @@ OverlaySummary WriteOverlays(const Capture& capture, const TrackingResult& resul
     }
     if (video) video->Close();
   };
-  const int threads = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
-  tbb::task_arena arena(std::max(1, std::min(threads, num_cameras)));
-  arena.execute([&] {
-    tbb::parallel_for(0, num_cameras, 1, [&](int task) { draw_camera(task); });
-  });
+  const int threads = options.threads > 0 ? options.threads : HardwareThreads();
+  WorkerPool pool(std::max(1, std::min(threads, num_cameras)));
+  pool.ForEach(num_cameras, [&](int task) { draw_camera(task); });
 
   // Contact sheet: row labels carry the frame and its error.
   std::vector<std::string> row_labels;

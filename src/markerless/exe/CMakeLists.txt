@@ -25,3 +25,12 @@ set_target_properties(markerless PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_
 
 # Flag parsing only: the shared grammar, help texts, bad flags, the overwrite rule per command.
 markerless_add_test(exe commands_test SOURCES commands_test.cc LINK markerless_commands markerless_synth_testing)
+
+# The real binary on a table of bad inputs: exit codes and messages (commands.h kExit*).
+markerless_add_test(exe markerless_binary_test SOURCES markerless_binary_test.cc
+  LINK markerless_synth_testing markerless_util)
+if(TARGET exe_markerless_binary_test)
+  target_compile_definitions(exe_markerless_binary_test PRIVATE
+    MARKERLESS_BINARY="$<TARGET_FILE:markerless>")
+  add_dependencies(exe_markerless_binary_test markerless)
+endif()

@@ -34,7 +34,7 @@ int RunBody(int argc, char** argv) {
   AddLayoutFlags(&app, &options.source.layout);
   AddOutFlag(&app, &options.out, "Output body file (.glb or .gltf)");
   AddOverwriteFlag(&app, &options.overwrite, "the body file");
-  CLI11_PARSE(app, argc, argv);
+  MARKERLESS_PARSE_FLAGS(app, argc, argv);
 
   const Timer timer;
   const BodyModel body = BuildBodyFile(options);

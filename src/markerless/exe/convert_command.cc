@@ -48,7 +48,7 @@ int RunConvert(int argc, char** argv) {
       "  markerless convert --skeleton 07-walk.asf --motion 07_05-walk.amc --out walk.bvh\n"
       "  markerless convert --motion 131_01.bvh --out 131.asf,131_01.amc --frames 600\n"
       "  markerless convert --motion walk.bvh --out walk_m.bvh --out-unit m --rotation-order XYZ");
-  CLI11_PARSE(app, argc, argv);
+  MARKERLESS_PARSE_FLAGS(app, argc, argv);
   options.skeleton = skeleton;
   const ConvertSummary summary = ConvertMotion(options);
   std::printf("%s\n", summary.ToString().c_str());

@@ -33,7 +33,7 @@ int RunDemo(int argc, char** argv) {
   AddThreadsFlag(&app, &options.threads);
   Verbosity verbosity;
   AddVerbosityFlags(&app, &verbosity);
-  CLI11_PARSE(app, argc, argv);
+  MARKERLESS_PARSE_FLAGS(app, argc, argv);
   ApplyVerbosity(verbosity);
 
   std::unique_ptr<CommandProgress> bar;

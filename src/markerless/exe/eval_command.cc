@@ -50,7 +50,7 @@ int RunEval(int argc, char** argv) {
       "Examples:\n"
       "  markerless eval walk_capture walk_result\n"
       "  markerless eval walk_capture walk_result --out report/eval --threshold 50");
-  CLI11_PARSE(app, argc, argv);
+  MARKERLESS_PARSE_FLAGS(app, argc, argv);
   ApplyVerbosity(verbosity);
   options.plots = !no_plots;
 

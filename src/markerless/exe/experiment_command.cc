@@ -123,7 +123,7 @@ int RunExperiment(int argc, char** argv) {
   app.footer(
       "Example (the committed docs/results table; experiments/paper_comparison.sh):\n"
       "  markerless experiment --out paper_experiment --seeds 5");
-  CLI11_PARSE(app, argc, argv);
+  MARKERLESS_PARSE_FLAGS(app, argc, argv);
   ApplyVerbosity(verbosity);
   options.overlay = !no_overlay;
   options.annealing.temporal = TemporalModelFromName(temporal);

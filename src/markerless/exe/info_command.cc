@@ -21,7 +21,7 @@ int RunInfo(int argc, char** argv) {
   app.add_option("file", file, "The file or folder to summarise")->required();
   app.add_option("--skeleton", skeleton, "Skeleton: S.asf of an M.amc file");
   app.add_flag("--json", json, "Print one JSON object instead of text");
-  CLI11_PARSE(app, argc, argv);
+  MARKERLESS_PARSE_FLAGS(app, argc, argv);
 
   const nlohmann::json summary = SummariseFile(file, skeleton);
   if (json) {

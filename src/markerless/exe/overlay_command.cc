@@ -58,7 +58,7 @@ int RunOverlay(int argc, char** argv) {
       "--no-video\n"
       "  markerless overlay walk_capture walk_result --sheet-frames 10,40,70 --scale 0.33 "
       "--out figures --overwrite");
-  CLI11_PARSE(app, argc, argv);
+  MARKERLESS_PARSE_FLAGS(app, argc, argv);
   ApplyVerbosity(verbosity);
   overlay.video = !no_video;
 

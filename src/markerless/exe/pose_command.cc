@@ -30,7 +30,7 @@ int RunPose(int argc, char** argv) {
   app.add_flag("!--no-skeleton", options.draw_skeleton, "Do not draw the bones over the body");
   app.add_option("--makehuman-dir", options.source.makehuman_dir,
                  "Folder of the MakeHuman assets (for --body makehuman)");
-  CLI11_PARSE(app, argc, argv);
+  MARKERLESS_PARSE_FLAGS(app, argc, argv);
 
   const PoseResult result = WritePose(options);
   std::printf("posed %d vertices, %d triangles -> %s, %s\n", result.num_vertices,

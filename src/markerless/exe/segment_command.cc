@@ -62,7 +62,7 @@ int RunSegment(int argc, char** argv) {
       "Examples:\n"
       "  markerless segment walk_capture --eval\n"
       "  markerless segment walk_capture --no-shadow-suppression --fpr 1e-5 --out walk_masks --overwrite");
-  CLI11_PARSE(app, argc, argv);
+  MARKERLESS_PARSE_FLAGS(app, argc, argv);
   ApplyVerbosity(verbosity);
   if (threshold) segmenter.model.log_threshold = *threshold;
   segmenter.cleanup = !no_cleanup;

@@ -103,7 +103,7 @@ int RunSynth(int argc, char** argv) {
       "      --rig ring:4 --out DIR --seed 7\n"
       "  markerless synth --motion 131_01.bvh --rig calib.toml --rig-up z --frames 600 \\\n"
       "      --backdrop video:demo.mp4 --calib-error 0.5,10,0.01 --out DIR");
-  CLI11_PARSE(app, argc, argv);
+  MARKERLESS_PARSE_FLAGS(app, argc, argv);
   ApplyVerbosity(verbosity);
   synth.render.shadows.enabled = !no_shadows;
   options.command_line = CommandLine("markerless synth", argc, argv);

@@ -119,7 +119,7 @@ int RunTrack(int argc, char** argv) {
       "  markerless track walk_capture --body makehuman:proxy741 --particles 200 --layers 10 \\\n"
       "      --resolution 160 --frames 0:299 --seed 3 --out walk_mh --overwrite\n"
       "  markerless track real_capture --body subject.glb --init standing --out real_result");
-  CLI11_PARSE(app, argc, argv);
+  MARKERLESS_PARSE_FLAGS(app, argc, argv);
   ApplyVerbosity(verbosity);
   annealing.temporal = TemporalModelFromName(temporal);
   annealing.hierarchical = schedule == "hierarchical";

@@ -10,7 +10,7 @@ namespace markerless {
 int RunVersion(int argc, char** argv) {
   CLI::App app("Print the version of markerless and of the libraries it was built with.",
                "markerless version");
-  CLI11_PARSE(app, argc, argv);
+  MARKERLESS_PARSE_FLAGS(app, argc, argv);
   std::printf("markerless 0.1.0 (Eigen %d.%d.%d, C++%ld)\n", EIGEN_WORLD_VERSION,
               EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION, __cplusplus / 100 % 100);
   return 0;

@@ -18,6 +18,7 @@ markerless_add_library(io
     tracking_result.cc
   PUBLIC_LINK markerless_body markerless_camera markerless_image nlohmann_json::nlohmann_json
   PRIVATE_LINK assimp::assimp opencv::core)
+target_include_directories(markerless_io PRIVATE "${TOMLPLUSPLUS_INCLUDE_DIR}")
 
 markerless_add_test(io text_reader_test SOURCES text_reader_test.cc LINK markerless_io)
 markerless_add_test(io mesh_io_test SOURCES mesh_io_test.cc LINK markerless_io)

@@ -482,7 +482,7 @@ TEST(ReadCalibration, BadTomlNamesFileLineCameraAndKey) {
               HasSubstr("camera 'cam_01': fx = -1681.2 must be finite and > 0"));
   EXPECT_THAT(error_of("[metadata]\nerror = 0.0\n"), HasSubstr("no camera tables"));
   EXPECT_THAT(error_of(Replace(kGoodToml, "size = [ 1088.0", "size = [ 1088.0 1920.0]\n#")),
-              HasSubstr(prefix + "3: expected ',' or ']'"));
+              HasSubstr(prefix + "3: Error while parsing array"));  // toml++'s words
   // A table name is the default camera name.
   const Rig unnamed = [&] {
     WriteText(path, Replace(kGoodToml, "name = \"cam_01\"\n", ""));

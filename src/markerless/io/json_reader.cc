@@ -58,6 +58,8 @@ Json JsonReader::Parse() const {
   } catch (const Json::parse_error& error) {
     throw ParseError(path_, LineOfOffset(text_, error.byte == 0 ? 0 : error.byte - 1),
                      fmt::format("malformed JSON: {}", error.what()));
+  } catch (const Json::exception& error) {  // e.g. a number that overflows a double
+    throw ParseError(path_, 0, fmt::format("malformed JSON: {}", error.what()));
   }
 }
 

@@ -35,6 +35,8 @@ class JsonFile {
       const std::size_t line =
           1 + static_cast<std::size_t>(std::count(text.begin(), text.begin() + end, '\n'));
       throw ParseError(path_, line, fmt::format("invalid JSON: {}", error.what()));
+    } catch (const nlohmann::json::exception& error) {  // e.g. a number that overflows a double
+      throw ParseError(path_, 0, fmt::format("invalid JSON: {}", error.what()));
     }
   }
 

@@ -1,14 +1,17 @@
 #include "markerless/io/toml_reader.h"
 
-#include <cerrno>
-#include <cmath>
-#include <cstdlib>
-#include <limits>
-#include <set>
+#include <algorithm>
+#include <string_view>
+#include <utility>
 
 #include <fmt/format.h>
 
-#include "markerless/io/text_reader.h"
+// toml++ is used header-only (its parser compiled into this file alone), so the fuzzing and
+// sanitizer builds instrument it with the rest; only this file includes it.
+#define TOML_HEADER_ONLY 1
+#define TOML_ENABLE_FORMATTERS 0
+#include <toml++/toml.h>
+
 #include "markerless/util/error.h"
 
 namespace markerless {
@@ -43,309 +46,182 @@ const TomlTable* TomlDocument::Find(std::string_view name) const {
 
 namespace {
 
-constexpr std::string_view kComment = "#";
+// Arrays nested deeper than this are refused (no calibration needs more than 2 levels; the
+// bound keeps the conversion's recursion shallow whatever toml++ accepts).
 constexpr int kMaxArrayDepth = 32;
 
-bool IsBareKeyChar(char c) {
-  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
-         c == '-';
+std::size_t LineOf(const toml::node& node) { return node.source().begin.line; }
+
+// toml++ keeps a table's keys sorted; the reader's callers want file order (a rig's cameras in
+// the order the file lists them), so nodes are ordered by where they start in the file.
+bool StartsBefore(const toml::node& a, const toml::node& b) {
+  const toml::source_position pa = a.source().begin, pb = b.source().begin;
+  return pa.line != pb.line ? pa.line < pb.line : pa.column < pb.column;
 }
 
-// Printable form of a character for messages.
-std::string Shown(char c) {
-  const auto u = static_cast<unsigned char>(c);
-  if (u >= 0x20 && u < 0x7f) return fmt::format("'{}'", c);
-  return fmt::format("byte 0x{:02x}", u);
-}
-
-void AppendUtf8(std::uint32_t code, std::string* out) {
-  if (code < 0x80) {
-    out->push_back(static_cast<char>(code));
-  } else if (code < 0x800) {
-    out->push_back(static_cast<char>(0xC0 | (code >> 6)));
-    out->push_back(static_cast<char>(0x80 | (code & 0x3F)));
-  } else if (code < 0x10000) {
-    out->push_back(static_cast<char>(0xE0 | (code >> 12)));
-    out->push_back(static_cast<char>(0x80 | ((code >> 6) & 0x3F)));
-    out->push_back(static_cast<char>(0x80 | (code & 0x3F)));
-  } else {
-    out->push_back(static_cast<char>(0xF0 | (code >> 18)));
-    out->push_back(static_cast<char>(0x80 | ((code >> 12) & 0x3F)));
-    out->push_back(static_cast<char>(0x80 | ((code >> 6) & 0x3F)));
-    out->push_back(static_cast<char>(0x80 | (code & 0x3F)));
+// TOML 1.0 allows non-ASCII text only inside strings and comments (whitespace is space and tab,
+// bare keys are ASCII). toml++ 3.3.0 (Debian 12) reaches __builtin_unreachable — undefined
+// behaviour — for some non-ASCII characters right after a value (e.g. "72.\u041a": its
+// is_non_ascii_horizontal_whitespace misses most of U+00A1..U+049F), found by fuzzing
+// (scripts/fuzz.sh calibration_toml). So such text is refused here, naming the line, before
+// toml++ sees it. The scan follows TOML's four string forms and '#' comments; a string that a
+// newline ends early (an error for toml++ too) ends here as well.
+void RefuseNonAsciiOutsideStrings(std::string_view text, const std::string& path) {
+  enum class State { kOutside, kComment, kBasic, kLiteral, kMultiBasic, kMultiLiteral };
+  State state = State::kOutside;
+  std::size_t line = 1;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    const auto starts = [&](std::string_view token) { return text.substr(i, token.size()) == token; };
+    if (c == '\n') {
+      ++line;
+      if (state != State::kMultiBasic && state != State::kMultiLiteral) state = State::kOutside;
+      continue;
+    }
+    switch (state) {
+      case State::kOutside:
+        if (static_cast<unsigned char>(c) >= 0x80) {
+          throw ParseError(path, line,
+                           fmt::format("non-ASCII byte 0x{:02x} outside a string or comment (TOML "
+                                       "allows non-ASCII text only in \"strings\" and comments)",
+                                       static_cast<unsigned char>(c)));
+        }
+        if (c == '#') {
+          state = State::kComment;
+        } else if (starts("\"\"\"")) {
+          state = State::kMultiBasic;
+          i += 2;
+        } else if (starts("'''")) {
+          state = State::kMultiLiteral;
+          i += 2;
+        } else if (c == '"') {
+          state = State::kBasic;
+        } else if (c == '\'') {
+          state = State::kLiteral;
+        }
+        break;
+      case State::kComment:
+        break;
+      case State::kBasic:
+        if (c == '\\') {
+          if (i + 1 < text.size() && text[i + 1] != '\n') ++i;  // the escaped character
+        } else if (c == '"') {
+          state = State::kOutside;
+        }
+        break;
+      case State::kLiteral:
+        if (c == '\'') state = State::kOutside;
+        break;
+      case State::kMultiBasic:
+        if (c == '\\') {
+          if (i + 1 < text.size() && text[i + 1] != '\n') ++i;
+        } else if (starts("\"\"\"")) {
+          state = State::kOutside;
+          i += 2;
+        }
+        break;
+      case State::kMultiLiteral:
+        if (starts("'''")) {
+          state = State::kOutside;
+          i += 2;
+        }
+        break;
+    }
   }
 }
 
-class Parser {
+class Converter {
  public:
-  Parser(std::string text, const std::string& path) : reader_(std::move(text), path) {}
+  explicit Converter(const std::string& path) : path_(path) {}
 
-  TomlDocument Parse() {
+  TomlDocument Convert(const toml::table& root) {
     TomlDocument document;
     document.tables.emplace_back();
-    std::set<std::string, std::less<>> table_names;
-    while (reader_.NextLine(kComment)) {
-      line_ = reader_.line();
-      position_ = 0;
-      SkipSpace();
-      if (line_[position_] == '[') {
-        TomlTable& table = document.tables.emplace_back();
-        table.line = reader_.line_number();
-        table.name = ParseTableHeader();
-        if (!table_names.insert(table.name).second)
-          reader_.Fail(fmt::format("table [{}] is defined twice", table.name));
-        continue;
-      }
-      TomlTable& table = document.tables.back();
-      std::string key = ParseKey();
-      SkipSpace();
-      if (Peek() == '.') reader_.Fail(fmt::format("dotted key '{}.' is not supported", key));
-      if (Peek() != '=') {
-        reader_.Fail(fmt::format("expected '=' after key '{}', found {}", key,
-                                 AtLineEnd() ? "the end of the line" : Shown(Peek())));
-      }
-      ++position_;
-      SkipSpace();
-      if (AtLineEnd()) reader_.Fail(fmt::format("key '{}' has no value", key));
-      TomlValue value = ParseValue(0);
-      ExpectLineEnd("value");
-      if (table.Find(key) != nullptr) {
-        reader_.Fail(fmt::format("key '{}' appears twice in table [{}]", key, table.name));
-      }
-      table.entries.emplace_back(std::move(key), std::move(value));
-    }
+    AddTable(root, "", &document);
+    // The root table stays first; the others in file order (stable for equal positions).
+    std::stable_sort(document.tables.begin() + 1, document.tables.end(),
+                     [](const TomlTable& a, const TomlTable& b) { return a.line < b.line; });
     return document;
   }
 
  private:
-  char Peek() const { return position_ < line_.size() ? line_[position_] : '\0'; }
-  void SkipSpace() {
-    while (position_ < line_.size() && (line_[position_] == ' ' || line_[position_] == '\t'))
-      ++position_;
-  }
-  bool AtLineEnd() {
-    SkipSpace();
-    return position_ >= line_.size() || line_[position_] == '#';
-  }
-  void ExpectLineEnd(std::string_view after) {
-    if (!AtLineEnd()) reader_.Fail(fmt::format("unexpected {} after the {}", Shown(Peek()), after));
-  }
-  // Inside an array: skips blanks, comments and line breaks.
-  void SkipSpaceAndNewlines() {
-    while (AtLineEnd()) {
-      if (!reader_.NextLine(kComment)) reader_.Fail("file ends inside an array (missing ']')");
-      line_ = reader_.line();
-      position_ = 0;
-    }
-  }
-
-  std::string ParseTableHeader() {
-    ++position_;  // '['
-    if (Peek() == '[') reader_.Fail("arrays of tables ([[...]]) are not supported");
-    std::string name;
-    while (true) {
-      SkipSpace();
-      name += ParseKey();
-      SkipSpace();
-      if (Peek() == '.') {
-        name += '.';
-        ++position_;
-        continue;
-      }
-      if (Peek() != ']') {
-        reader_.Fail(fmt::format("expected ']' to close table header, found {}",
-                                 position_ < line_.size() ? Shown(Peek()) : "the end of the line"));
-      }
-      ++position_;
-      break;
-    }
-    ExpectLineEnd("table header");
-    return name;
-  }
-
-  std::string ParseKey() {
-    const char c = Peek();
-    if (c == '"' || c == '\'') {
-      std::string key = ParseString();
-      return key;
-    }
-    const std::size_t start = position_;
-    while (position_ < line_.size() && IsBareKeyChar(line_[position_])) ++position_;
-    if (position_ == start) {
-      reader_.Fail(fmt::format("expected a key, found {}",
-                               position_ < line_.size() ? Shown(Peek()) : "the end of the line"));
-    }
-    return std::string(line_.substr(start, position_ - start));
-  }
-
-  std::string ParseString() {
-    const char quote = line_[position_];
-    if (line_.substr(position_, 3) == std::string(3, quote))
-      reader_.Fail("multi-line strings are not supported");
-    ++position_;
-    std::string out;
-    while (true) {
-      if (position_ >= line_.size()) reader_.Fail("unterminated string");
-      const char c = line_[position_++];
-      if (c == quote) return out;
-      if (c != '\\' || quote == '\'') {
-        out.push_back(c);
-        continue;
-      }
-      if (position_ >= line_.size()) reader_.Fail("unterminated string");
-      const char escape = line_[position_++];
-      switch (escape) {
-        case '"':
-          out.push_back('"');
-          break;
-        case '\\':
-          out.push_back('\\');
-          break;
-        case 'b':
-          out.push_back('\b');
-          break;
-        case 't':
-          out.push_back('\t');
-          break;
-        case 'n':
-          out.push_back('\n');
-          break;
-        case 'f':
-          out.push_back('\f');
-          break;
-        case 'r':
-          out.push_back('\r');
-          break;
-        case 'u':
-        case 'U': {
-          const std::size_t digits = escape == 'u' ? 4 : 8;
-          if (position_ + digits > line_.size()) reader_.Fail("truncated \\u escape in string");
-          std::uint32_t code = 0;
-          for (std::size_t i = 0; i < digits; ++i) {
-            const char h = line_[position_++];
-            int v = -1;
-            if (h >= '0' && h <= '9') v = h - '0';
-            if (h >= 'a' && h <= 'f') v = h - 'a' + 10;
-            if (h >= 'A' && h <= 'F') v = h - 'A' + 10;
-            if (v < 0) reader_.Fail(fmt::format("bad hex digit {} in \\u escape", Shown(h)));
-            code = code * 16 + static_cast<std::uint32_t>(v);
-          }
-          if (code > 0x10FFFF || (code >= 0xD800 && code <= 0xDFFF))
-            reader_.Fail(fmt::format("\\u escape U+{:X} is not a Unicode scalar value", code));
-          AppendUtf8(code, &out);
-          break;
-        }
-        default:
-          reader_.Fail(fmt::format("unknown escape \\{} in string", Shown(escape)));
+  // Appends `table`'s plain values to `document`'s table `name` (tables[0] for the root) and
+  // its sub-tables as tables "name.key". A table that holds only sub-tables (the implicit `a`
+  // of `[a.b]`) is not listed itself.
+  void AddTable(const toml::table& table, const std::string& name, TomlDocument* document) {
+    std::vector<std::pair<std::string, const toml::node*>> values, tables;
+    for (const auto& [key, node] : table) {
+      const std::string key_text(key.str());
+      if (node.is_table()) {
+        tables.emplace_back(key_text, &node);
+      } else {
+        values.emplace_back(key_text, &node);
       }
     }
+    auto by_position = [](const auto& a, const auto& b) { return StartsBefore(*a.second, *b.second); };
+    std::sort(values.begin(), values.end(), by_position);
+    std::sort(tables.begin(), tables.end(), by_position);
+    if (!name.empty() && (!values.empty() || tables.empty())) {
+      TomlTable& out = document->tables.emplace_back();
+      out.name = name;
+      out.line = LineOf(table);
+      for (const auto& [key, node] : values) out.entries.emplace_back(key, Value(*node, 0));
+    } else if (name.empty()) {
+      for (const auto& [key, node] : values)
+        document->tables[0].entries.emplace_back(key, Value(*node, 0));
+    }
+    for (const auto& [key, node] : tables)
+      AddTable(*node->as_table(), name.empty() ? key : name + "." + key, document);
   }
 
-  TomlValue ParseValue(int depth) {
+  TomlValue Value(const toml::node& node, int depth) const {
     TomlValue value;
-    value.line = reader_.line_number();
-    const char c = Peek();
-    if (c == '"' || c == '\'') {
+    value.line = LineOf(node);
+    if (const auto* string = node.as_string()) {
       value.type = TomlValue::Type::kString;
-      value.string = ParseString();
-      return value;
-    }
-    if (c == '{') reader_.Fail("inline tables are not supported");
-    if (c == '[') {
-      if (depth >= kMaxArrayDepth) reader_.Fail("arrays nested too deeply");
-      value.type = TomlValue::Type::kArray;
-      ++position_;
-      while (true) {
-        SkipSpaceAndNewlines();
-        if (Peek() == ']') {
-          ++position_;
-          return value;
-        }
-        value.array.push_back(ParseValue(depth + 1));
-        SkipSpaceAndNewlines();
-        if (Peek() == ',') {
-          ++position_;
-        } else if (Peek() != ']') {
-          reader_.Fail(fmt::format("expected ',' or ']' in array, found {}", Shown(Peek())));
-        }
-      }
-    }
-    // A bare scalar: up to a delimiter.
-    const std::size_t start = position_;
-    while (position_ < line_.size()) {
-      const char d = line_[position_];
-      if (d == ',' || d == ']' || d == '#' || d == ' ' || d == '\t') break;
-      ++position_;
-    }
-    const std::string_view token = line_.substr(start, position_ - start);
-    if (token.empty()) reader_.Fail(fmt::format("expected a value, found {}", Shown(Peek())));
-    if (token == "true" || token == "false") {
+      value.string = string->get();
+    } else if (const auto* integer = node.as_integer()) {
+      value.type = TomlValue::Type::kInteger;
+      value.number = static_cast<double>(integer->get());
+    } else if (const auto* floating = node.as_floating_point()) {
+      value.type = TomlValue::Type::kFloat;
+      value.number = floating->get();
+    } else if (const auto* boolean = node.as_boolean()) {
       value.type = TomlValue::Type::kBool;
-      value.boolean = token == "true";
-      return value;
+      value.boolean = boolean->get();
+    } else if (const auto* array = node.as_array()) {
+      if (depth >= kMaxArrayDepth)
+        throw ParseError(path_, value.line, "arrays nested too deeply");
+      value.type = TomlValue::Type::kArray;
+      for (const toml::node& element : *array) {
+        if (element.is_table()) {
+          throw ParseError(path_, LineOf(element),
+                           "arrays of tables are not used in calibration files");
+        }
+        value.array.push_back(Value(element, depth + 1));
+      }
+    } else {
+      throw ParseError(path_, value.line,
+                       "dates and times are not used in calibration files (expected a string, "
+                       "number, boolean or array)");
     }
-    ParseNumber(token, &value);
     return value;
   }
 
-  void ParseNumber(std::string_view token, TomlValue* value) {
-    auto fail = [&]() {
-      reader_.Fail(
-          fmt::format("'{}' is not a TOML value (number, string, boolean or array)", token));
-    };
-    std::string digits;
-    for (char c : token)
-      if (c != '_') digits.push_back(c);
-    std::string_view unsigned_part = digits;
-    const bool negative = !unsigned_part.empty() && unsigned_part[0] == '-';
-    if (!unsigned_part.empty() && (unsigned_part[0] == '+' || unsigned_part[0] == '-'))
-      unsigned_part.remove_prefix(1);
-    if (unsigned_part == "inf" || unsigned_part == "nan") {
-      value->type = TomlValue::Type::kFloat;
-      value->number = unsigned_part == "nan" ? std::numeric_limits<double>::quiet_NaN()
-                                             : std::numeric_limits<double>::infinity();
-      if (negative) value->number = -value->number;
-      return;
-    }
-    if (unsigned_part.empty() ||
-        !(std::isdigit(static_cast<unsigned char>(unsigned_part[0])) || unsigned_part[0] == '.'))
-      fail();
-    int base = 10;
-    if (unsigned_part.size() > 2 && unsigned_part[0] == '0') {
-      if (unsigned_part[1] == 'x') base = 16;
-      if (unsigned_part[1] == 'o') base = 8;
-      if (unsigned_part[1] == 'b') base = 2;
-    }
-    errno = 0;
-    char* end = nullptr;
-    if (base != 10) {
-      if (digits[0] == '+' || digits[0] == '-') fail();  // TOML: no sign on hex/oct/bin
-      const std::string body(unsigned_part.substr(2));
-      const long long integer = std::strtoll(body.c_str(), &end, base);
-      if (body.empty() || end != body.c_str() + body.size() || errno == ERANGE) fail();
-      value->type = TomlValue::Type::kInteger;
-      value->number = static_cast<double>(integer);
-      return;
-    }
-    const bool is_float = digits.find_first_of(".eE") != std::string::npos;
-    if (!is_float && digits.find_first_not_of("+-0123456789") != std::string::npos) fail();
-    const double number = std::strtod(digits.c_str(), &end);
-    if (end != digits.c_str() + digits.size()) fail();
-    if (errno == ERANGE && std::abs(number) > 1.0)
-      reader_.Fail(fmt::format("number '{}' is out of range", token));
-    value->type = is_float ? TomlValue::Type::kFloat : TomlValue::Type::kInteger;
-    value->number = number;
-  }
-
-  TextReader reader_;
-  std::string_view line_;
-  std::size_t position_ = 0;
+  const std::string& path_;
 };
 
 }  // namespace
 
 TomlDocument ParseToml(std::string text, const std::string& path) {
-  return Parser(std::move(text), path).Parse();
+  RefuseNonAsciiOutsideStrings(text, path);
+  toml::table root;
+  try {
+    root = toml::parse(text, path);
+  } catch (const toml::parse_error& error) {
+    throw ParseError(path, error.source().begin.line, std::string(error.description()));
+  }
+  return Converter(path).Convert(root);
 }
 
 std::string TomlQuote(std::string_view text) {

@@ -1,9 +1,9 @@
-// A small TOML subset reader for calibration files (Pose2Sim / anipose): [table] headers,
-// key = value lines with basic "..." or literal '...' strings, integers, floats (including
-// inf / nan, which callers reject where they need finite values), booleans and arrays (nested,
-// possibly spanning lines), '#' comments. Not supported (ParseError naming the line): inline
-// tables, [[arrays of tables]], multi-line strings, dates. Dotted table names ([a.b]) are kept
-// as one name "a.b"; dotted keys are not supported.
+// TOML reader for calibration files (Pose2Sim / anipose), on toml++ (TOML 1.0): the document
+// as a flat list of tables with their values and 1-based lines, in file order. A nested table
+// ([a.b], a dotted key a.b = .., an inline table a = {b = ..}) is listed as the table "a.b"; a
+// table holding only sub-tables is not listed itself. Strings, integers, floats (inf / nan too,
+// which callers reject where they need finite values), booleans and arrays are kept; arrays of
+// tables and dates are refused (ParseError naming the line): calibration files use neither.
 #pragma once
 
 #include <cstddef>

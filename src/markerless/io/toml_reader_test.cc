@@ -78,25 +78,63 @@ TEST(ParseToml, ReadsTheSubsetUsedByCalibrations) {
 }
 
 TEST(ParseToml, ErrorsNameFileAndLine) {
-  EXPECT_THAT(ErrorOf("a = 1\nb 2\n"), HasSubstr("t.toml:2: expected '=' after key 'b'"));
-  EXPECT_THAT(ErrorOf("a = \n"), HasSubstr("t.toml:1: key 'a' has no value"));
-  EXPECT_THAT(ErrorOf("a = [1, 2\n"), HasSubstr("t.toml:1: file ends inside an array"));
-  EXPECT_THAT(ErrorOf("a = [1 2]\n"), HasSubstr("expected ',' or ']' in array, found '2'"));
-  EXPECT_THAT(ErrorOf("a = \"abc\n"), HasSubstr("t.toml:1: unterminated string"));
-  EXPECT_THAT(ErrorOf("a = 1.2.3\n"), HasSubstr("'1.2.3' is not a TOML value"));
-  EXPECT_THAT(ErrorOf("a = hello\n"), HasSubstr("'hello' is not a TOML value"));
-  EXPECT_THAT(ErrorOf("a = 1e999\n"), HasSubstr("out of range"));
-  EXPECT_THAT(ErrorOf("a = 1 2\n"), HasSubstr("unexpected '2' after the value"));
-  EXPECT_THAT(ErrorOf("[t]\na = 1\na = 2\n"),
-              HasSubstr("t.toml:3: key 'a' appears twice in table [t]"));
-  EXPECT_THAT(ErrorOf("[t]\n[t]\n"), HasSubstr("t.toml:2: table [t] is defined twice"));
-  EXPECT_THAT(ErrorOf("[t\n"), HasSubstr("expected ']'"));
-  EXPECT_THAT(ErrorOf("[[t]]\n"), HasSubstr("arrays of tables"));
-  EXPECT_THAT(ErrorOf("a = {b = 1}\n"), HasSubstr("inline tables"));
-  EXPECT_THAT(ErrorOf("a = \"\"\"x\"\"\"\n"), HasSubstr("multi-line strings"));
-  EXPECT_THAT(ErrorOf("a.b = 1\n"), HasSubstr("dotted key"));
-  EXPECT_THAT(ErrorOf("a = \"\\q\"\n"), HasSubstr("unknown escape"));
-  EXPECT_THAT(ErrorOf("a = " + std::string(100, '[') + "\n"), HasSubstr("nested too deeply"));
+  // toml++ words the syntax errors; the reader adds the file and the line.
+  EXPECT_THAT(ErrorOf("a = 1\nb 2\n"), HasSubstr("t.toml:2: "));
+  EXPECT_THAT(ErrorOf("a = \n"), HasSubstr("t.toml:1: "));
+  EXPECT_THAT(ErrorOf("a = [1,\n 2\n"), HasSubstr("t.toml:"));
+  EXPECT_THAT(ErrorOf("x = 0\na = [1 2]\n"), HasSubstr("t.toml:2: "));
+  EXPECT_THAT(ErrorOf("a = \"abc\n"), HasSubstr("t.toml:1: "));
+  EXPECT_THAT(ErrorOf("\n\na = 1.2.3\n"), HasSubstr("t.toml:3: "));
+  EXPECT_THAT(ErrorOf("a = hello\n"), HasSubstr("t.toml:1: "));
+  EXPECT_THAT(ErrorOf("a = 1 2\n"), HasSubstr("t.toml:1: "));
+  EXPECT_THAT(ErrorOf("[t]\na = 1\na = 2\n"), HasSubstr("t.toml:3: "));
+  EXPECT_THAT(ErrorOf("[t]\n[t]\n"), HasSubstr("t.toml:2: "));
+  EXPECT_THAT(ErrorOf("[t\n"), HasSubstr("t.toml:1: "));
+  EXPECT_THAT(ErrorOf("a = \"\\q\"\n"), HasSubstr("t.toml:1: "));
+  // What the reader itself refuses.
+  EXPECT_THAT(ErrorOf("x = 1\n[[t]]\na = 1\n"), HasSubstr("t.toml:2: arrays of tables"));
+  EXPECT_THAT(ErrorOf("a = [{b = 1}]\n"), HasSubstr("t.toml:1: arrays of tables"));
+  EXPECT_THAT(ErrorOf("a = 1979-05-27\n"), HasSubstr("t.toml:1: dates and times"));
+  EXPECT_THAT(ErrorOf("a = " + std::string(100, '[') + std::string(100, ']') + "\n"),
+              HasSubstr("nested too deeply"));
+}
+
+// toml++ 3.3.0 reaches undefined behaviour on some non-ASCII characters after a value (found by
+// fuzzing); non-ASCII text outside strings and comments is not TOML, and is refused first.
+TEST(ParseToml, NonAsciiOnlyInStringsAndComments) {
+  const TomlDocument document = ParseToml(
+      "# caméra \xd0\x9a\n[\"cam \xc3\xa9\"]\nname = \"\xc3\xa9\\\"\xd0\x9a\"  # \xe3\x80\x81\n"
+      "lit = '\xd0\x9a'\nmulti = \"\"\"a\n\xd0\x9a\"\"\"\nml = \'\'\'\n\xd0\x9a\'\'\'\n",
+      "u.toml");
+  EXPECT_EQ(document.Find("cam \xc3\xa9")->Find("name")->string, "\xc3\xa9\"\xd0\x9a");
+  EXPECT_EQ(document.Find("cam \xc3\xa9")->Find("ml")->string, "\xd0\x9a");
+  EXPECT_THAT(ErrorOf("[cam]\nsize = [ 96.0, 72.\xd0\x9a\n"),
+              HasSubstr("t.toml:2: non-ASCII byte 0xd0 outside a string or comment"));
+  EXPECT_THAT(ErrorOf("a = 1\xc2\xa1\n"), HasSubstr("t.toml:1: non-ASCII byte 0xc2"));
+  EXPECT_THAT(ErrorOf("s = \"open\n\xc2\xa1 = 2\n"), HasSubstr("t.toml:2: non-ASCII"));
+}
+
+TEST(ParseToml, NestedTablesAreListedByTheirDottedNames) {
+  const TomlDocument document = ParseToml(
+      "[z_cam]\n"
+      "size = [1, 2]\n"
+      "[a.b]\n"
+      "k = \"\"\"multi\nline\"\"\"\n"
+      "[c]\n"
+      "inline = { x = 1.5, y = 2 }\n"
+      "d.e = true\n"
+      "[\"quoted name\"]\n",
+      "n.toml");
+  std::vector<std::string> names;
+  for (const TomlTable& table : document.tables) names.push_back(table.name);
+  // File order, not toml++'s sorted order; "a" and "c" hold only sub-tables and are not listed
+  // themselves.
+  EXPECT_THAT(names, ::testing::ElementsAre("", "z_cam", "a.b", "c.inline", "c.d", "quoted name"));
+  EXPECT_EQ(document.Find("a.b")->Find("k")->string, "multi\nline");
+  EXPECT_EQ(document.Find("c.inline")->Find("x")->number, 1.5);
+  EXPECT_TRUE(document.Find("c.d")->Find("e")->boolean);
+  EXPECT_EQ(document.Find("z_cam")->line, 1u);
+  EXPECT_EQ(document.Find("a.b")->line, 3u);
 }
 
 TEST(TomlFloat, RoundTripsExactly) {

@@ -388,7 +388,7 @@ void WriteTrackingResult(const fs::path& dir, const TrackingResult& result) {
   nlohmann::ordered_json options = nlohmann::ordered_json::object();
   try {
     options = nlohmann::ordered_json::parse(info.options_json.empty() ? std::string("{}") : info.options_json);
-  } catch (const Json::parse_error& error) {
+  } catch (const Json::exception& error) {
     MARKERLESS_THROW(InvalidInputError, "tracking result options are not JSON: {}", error.what());
   }
   MARKERLESS_CHECK(options.is_object(), "tracking result options must be a JSON object");

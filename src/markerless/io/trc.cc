@@ -91,8 +91,8 @@ MarkerTrajectories ParseTrc(std::string text, const std::string& path) {
   next("header values line");
   const std::vector<std::string>& values = reader.tokens();
   if (values.size() != keys.size()) {
-    reader.Fail(fmt::format("the header has {} keys ({}...) but {} values", keys.size(), keys[0],
-                            values.size()));
+    reader.Fail(fmt::format("the header has {} keys ({}...) but {} values", keys.size(),
+                            keys.empty() ? std::string() : keys[0], values.size()));
   }
   auto header_value = [&](std::string_view key) -> const std::string& {
     for (std::size_t i = 0; i < keys.size(); ++i)

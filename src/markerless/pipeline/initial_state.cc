@@ -94,7 +94,7 @@ Eigen::VectorXd ReadInitialState(const fs::path& path, const DofLayout& layout) 
   nlohmann::json root;
   try {
     root = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& error) {
+  } catch (const nlohmann::json::exception& error) {  // parse errors, numbers that overflow
     throw ParseError(path.string(), 0, fmt::format("malformed JSON: {}", error.what()));
   }
   if (!root.is_object())

@@ -3,7 +3,7 @@
 markerless_add_library(segment
   SOURCES background_model.cc mask_cleanup.cc mask_metrics.cc capture_segmenter.cc
   PUBLIC_LINK markerless_io markerless_image markerless_util
-  PRIVATE_LINK opencv::imgproc opencv::core TBB::tbb spdlog::spdlog)
+  PRIVATE_LINK opencv::imgproc opencv::core spdlog::spdlog)
 
 markerless_add_test(segment background_model_test SOURCES background_model_test.cc LINK markerless_segment)
 markerless_add_test(segment mask_cleanup_test SOURCES mask_cleanup_test.cc LINK markerless_segment)

@@ -2,8 +2,6 @@
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <atomic>
@@ -11,26 +9,25 @@
 #include <mutex>
 
 #include "markerless/util/error.h"
+#include "markerless/util/parallel.h"
 #include "markerless/util/timer.h"
 
 namespace markerless {
 
 namespace {
 
-// Runs body(camera) for every camera in a task arena of `threads` workers; exceptions are
+// Runs body(camera) for every camera on a pool of `threads` workers; exceptions are
 // collected per camera and the one of the lowest camera index is rethrown (deterministic).
 template <typename Body>
 void ForEachCamera(int cameras, int threads, Body&& body) {
   std::vector<std::exception_ptr> errors(cameras);
-  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
-  arena.execute([&] {
-    tbb::parallel_for(0, cameras, [&](int camera) {
-      try {
-        body(camera);
-      } catch (...) {
-        errors[camera] = std::current_exception();
-      }
-    });
+  WorkerPool pool(threads);
+  pool.ForEach(cameras, [&](int camera) {
+    try {
+      body(camera);
+    } catch (...) {
+      errors[camera] = std::current_exception();
+    }
   });
   for (const std::exception_ptr& error : errors)
     if (error) std::rethrow_exception(error);

@@ -5,7 +5,7 @@ markerless_add_library(synth
     actor_renderer.cc
     capture_synthesizer.cc
   PUBLIC_LINK markerless_io markerless_render markerless_image markerless_camera
-  PRIVATE_LINK opencv::imgproc TBB::tbb nlohmann_json::nlohmann_json)
+  PRIVATE_LINK opencv::imgproc nlohmann_json::nlohmann_json)
 
 markerless_add_test(synth actor_renderer_test SOURCES actor_renderer_test.cc LINK markerless_synth)
 

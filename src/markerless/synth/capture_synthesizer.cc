@@ -2,9 +2,6 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
-#include <tbb/enumerable_thread_specific.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -23,6 +20,7 @@
 #include "markerless/io/capture.h"
 #include "markerless/synth/backdrop.h"
 #include "markerless/util/error.h"
+#include "markerless/util/parallel.h"
 #include "markerless/util/random.h"
 #include "markerless/util/staged_directory.h"
 #include "markerless/util/timer.h"
@@ -389,34 +387,33 @@ SynthSummary SynthesizeCapture(const Skeleton& skeleton, const Motion& motion,
   std::vector<std::int64_t> in_mask(in_image.size(), 0);
   std::vector<std::uint8_t> actor_visible(in_image.size(), 0);
 
-  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
-  tbb::enumerable_thread_specific<SkinningScratch> skin_scratch(
-      [&skinning] { return SkinningScratch(skinning); });
-  tbb::enumerable_thread_specific<RenderScratch> render_scratch;
+  WorkerPool pool(options.threads);
+  PerWorker<SkinningScratch> skin_scratch(pool, [&skinning] { return SkinningScratch(skinning); });
+  PerWorker<RenderScratch> render_scratch(pool);
   std::vector<std::vector<Eigen::Vector3f>> block_vertices(kBlockFrames);
 
   for (int block_start = 0; block_start < num_frames; block_start += kBlockFrames) {
     const int block_size = std::min(kBlockFrames, num_frames - block_start);
-    arena.execute([&] {
+    {
       // Skin every frame of the block (one task per frame).
-      tbb::parallel_for(0, block_size, [&](int i) {
+      pool.ForEach(block_size, [&](int i) {
         const int frame = block_start + i;
-        SkinningScratch& scratch = skin_scratch.local();
+        SkinningScratch& scratch = skin_scratch.Local();
         PoseSkin(skinning, placed.frames.row(frame).transpose(), &scratch);
         block_vertices[i].assign(scratch.vertices.begin(), scratch.vertices.end());
         joints[frame] = EvalJointPositions(eval_joints, scratch.world_from_joint);
       });
       // Render every (frame, camera) of the block.
-      tbb::parallel_for(0, block_size * num_cameras, [&](int item) {
+      pool.ForEach(block_size * num_cameras, [&](int item) {
         const int i = item / num_cameras, camera_index = item % num_cameras;
         const int frame = block_start + i;
         const Camera& camera = rig.cameras[camera_index];
-        RenderScratch& scratch = render_scratch.local();
+        RenderScratch& scratch = render_scratch.Local();
         RandomStream random(options.seed,
                             SynthStreamId(SynthStream::kActorFrame, frame, camera_index));
         // Isolated: a nested parallel region inside must not pick up another item that would
         // reuse this thread's scratch.
-        tbb::this_task_arena::isolate([&] {
+        pool.Isolated([&] {
           renderer.Render(camera_index, actor_start_s + frame / options.frame_rate_hz,
                           block_vertices[i], 1.0, random, &scratch.colour, &scratch.mask);
         });
@@ -439,21 +436,21 @@ SynthSummary SynthesizeCapture(const Skeleton& skeleton, const Motion& motion,
         actor_visible[static_cast<std::size_t>(frame) * num_cameras + camera_index] =
             scratch.mask.Count() > 0;
       });
-    });
+    }
     done_items += block_size * num_cameras;
     if (progress) progress(done_items, total_items);
   }
 
   for (int block_start = 0; block_start < num_background; block_start += kBlockFrames) {
     const int block_size = std::min(kBlockFrames, num_background - block_start);
-    arena.execute([&] {
-      tbb::parallel_for(0, block_size * num_cameras, [&](int item) {
+    {
+      pool.ForEach(block_size * num_cameras, [&](int item) {
         const int index = block_start + item / num_cameras, camera_index = item % num_cameras;
         const int period = index / bg_per_period, k = index % bg_per_period;
-        RenderScratch& scratch = render_scratch.local();
+        RenderScratch& scratch = render_scratch.Local();
         RandomStream random(options.seed,
                             SynthStreamId(SynthStream::kBackgroundFrame, index, camera_index));
-        tbb::this_task_arena::isolate([&] {
+        pool.Isolated([&] {
           renderer.RenderBackgroundOnly(camera_index,
                                         period * period_length_s + k / options.frame_rate_hz,
                                         period_gain[period], random, &scratch.colour);
@@ -461,7 +458,7 @@ SynthSummary SynthesizeCapture(const Skeleton& skeleton, const Motion& motion,
         WritePng(root / FramePath("background", rig.cameras[camera_index].name, index),
                  scratch.colour);
       });
-    });
+    }
     done_items += block_size * num_cameras;
     if (progress) progress(done_items, total_items);
   }

@@ -12,7 +12,7 @@ markerless_add_library(track
     tracker.cc
   PUBLIC_LINK markerless_render markerless_camera markerless_body markerless_image
     markerless_util
-  PRIVATE_LINK TBB::tbb spdlog::spdlog nlohmann_json::nlohmann_json)
+  PRIVATE_LINK spdlog::spdlog nlohmann_json::nlohmann_json)
 markerless_add_test(track annealing_test SOURCES annealing_test.cc LINK markerless_track)
 
 markerless_add_test(track distance_transform_test SOURCES distance_transform_test.cc LINK markerless_track markerless_allocation_counter)

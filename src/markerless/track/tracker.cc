@@ -3,10 +3,6 @@
 #include <Eigen/Eigenvalues>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
-#include <tbb/blocked_range.h>
-#include <tbb/enumerable_thread_specific.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <array>
@@ -23,6 +19,7 @@
 #include "markerless/geometry/rotation.h"
 #include "markerless/track/annealing.h"
 #include "markerless/util/error.h"
+#include "markerless/util/parallel.h"
 #include "markerless/util/random.h"
 #include "markerless/util/timer.h"
 
@@ -234,8 +231,8 @@ struct AnnealedParticleFilter::Impl {
         options(annealing),
         model(body),
         energy(model, energy_options),
-        arena(annealing.threads == 0 ? tbb::task_arena::automatic : annealing.threads),
-        scratch([this] {
+        pool(annealing.threads),
+        scratch(pool, [this] {
           ThreadScratch s{EnergyScratch(model), Eigen::VectorXd(model.skeleton().NumChannels())};
           return s;
         }),
@@ -298,8 +295,8 @@ struct AnnealedParticleFilter::Impl {
   AnnealingOptions options;
   SkinningModel model;
   SilhouetteEnergy energy;
-  tbb::task_arena arena;
-  tbb::enumerable_thread_specific<ThreadScratch> scratch;
+  WorkerPool pool;
+  PerWorker<ThreadScratch> scratch;
   EnergyScratch serial_scratch;
   Eigen::VectorXd serial_frame;
 
@@ -347,19 +344,15 @@ void AnnealedParticleFilter::Impl::Anneal(const FrameObservations& obs, int fram
 
     timer.Restart();
     if (m == 0) {
-      arena.execute([&] {
-        tbb::parallel_for(tbb::blocked_range<int>(0, n, 4), [&](const tbb::blocked_range<int>& r) {
-          for (int i = r.begin(); i < r.end(); ++i)
-            SampleParticle(particles, i, i, frame, m, scale, moves, velocity);
-        });
+      pool.ForRange(n, 4, [&](int begin, int end) {
+        for (int i = begin; i < end; ++i)
+          SampleParticle(particles, i, i, frame, m, scale, moves, velocity);
       });
     } else {
       current.swap(parent);
-      arena.execute([&] {
-        tbb::parallel_for(tbb::blocked_range<int>(0, n, 4), [&](const tbb::blocked_range<int>& r) {
-          for (int i = r.begin(); i < r.end(); ++i)
-            SampleParticle(parent, indices[i], i, frame, m, scale, moves, nullptr);
-        });
+      pool.ForRange(n, 4, [&](int begin, int end) {
+        for (int i = begin; i < end; ++i)
+          SampleParticle(parent, indices[i], i, frame, m, scale, moves, nullptr);
       });
     }
     estimate->sample_seconds += timer.ElapsedSeconds();
@@ -541,14 +534,12 @@ void AnnealedParticleFilter::Impl::ComputeEstimate(const FrameObservations& obs,
 void AnnealedParticleFilter::Impl::EvaluateRows(const FrameObservations& obs,
                                                 const ParticleMatrix& set, int rows,
                                                 std::vector<double>* out) {
-  arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<int>(0, rows, 2), [&](const tbb::blocked_range<int>& r) {
-      ThreadScratch& local = scratch.local();
-      for (int i = r.begin(); i < r.end(); ++i) {
-        layout.FrameFromState(set.row(i).transpose(), &local.frame);
-        (*out)[i] = energy.Evaluate(obs, local.frame, &local.energy);
-      }
-    });
+  pool.ForRange(rows, 2, [&](int begin, int end) {
+    ThreadScratch& local = scratch.Local();
+    for (int i = begin; i < end; ++i) {
+      layout.FrameFromState(set.row(i).transpose(), &local.frame);
+      (*out)[i] = energy.Evaluate(obs, local.frame, &local.energy);
+    }
   });
 }
 
@@ -565,15 +556,13 @@ AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::Search(
   search_energies.resize(std::max(k, n));
   search_weights.resize(std::max(k, n));
   search_indices.resize(n);
-  arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<int>(0, k, 8), [&](const tbb::blocked_range<int>& r) {
-      for (int i = r.begin(); i < r.end(); ++i) {
-        RandomStream random(options.seed, StreamId(frame, layer_base, i));
-        Eigen::RowVectorXd row = search.row(i);
-        draw(i, random, row);
-        search.row(i) = row;
-      }
-    });
+  pool.ForRange(k, 8, [&](int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      RandomStream random(options.seed, StreamId(frame, layer_base, i));
+      Eigen::RowVectorXd row = search.row(i);
+      draw(i, random, row);
+      search.row(i) = row;
+    }
   });
   int rows = k;
   const auto keep_best = [&] {
@@ -594,17 +583,15 @@ AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::Search(
     SystematicResample(weights, resample.Uniform(), search_indices);
     search_parent.topRows(rows) = search.topRows(rows);
     const double scale = std::pow(options.survival_rate, 0.5 * (layer - 1));
-    arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<int>(0, n, 8), [&](const tbb::blocked_range<int>& r) {
-        for (int i = r.begin(); i < r.end(); ++i) {
-          RandomStream random(options.seed, StreamId(frame, layer_base + layer, i));
-          for (int d = 0; d < dofs; ++d) {
-            double value = search_parent(search_indices[i], d);
-            if (refine_stddev[d] > 0) value += scale * refine_stddev[d] * random.Normal();
-            search(i, d) = Constrain(info[d], value);
-          }
+    pool.ForRange(n, 8, [&](int begin, int end) {
+      for (int i = begin; i < end; ++i) {
+        RandomStream random(options.seed, StreamId(frame, layer_base + layer, i));
+        for (int d = 0; d < dofs; ++d) {
+          double value = search_parent(search_indices[i], d);
+          if (refine_stddev[d] > 0) value += scale * refine_stddev[d] * random.Normal();
+          search(i, d) = Constrain(info[d], value);
         }
-      });
+      }
     });
     rows = n;
     keep_best();
