@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <functional>
 #include <string>
 
 #include "markerless/body/body_builders.h"
@@ -11,36 +10,28 @@
 #include "markerless/body/mesh_normals.h"
 #include "markerless/body/skinning.h"
 #include "markerless/util/error.h"
+#include "markerless/util/testing.h"
 
 namespace markerless {
 namespace {
 
-// Malformed compressed rows used to be read out of range by Validate (and SkinningModel).
 // Skeletons, layouts and skins come from files (body files, BVH, ASF, meshes): their validation
 // speaks to a person, without the internal check text (found by fuzzing body files).
 TEST(Skeleton, ValidationMessagesCarryNoCheckText) {
-  const auto message_of = [](const std::function<void()>& action) -> std::string {
-    try {
-      action();
-    } catch (const InvalidInputError& error) {
-      return error.what();
-    }
-    ADD_FAILURE() << "no InvalidInputError";
-    return "";
-  };
   Joint joint;
   joint.name = "root";
   joint.parent_from_joint_rest = 2.0 * Eigen::Matrix3d::Identity();
-  const std::string rest = message_of([&] { Skeleton().AddJoint(joint); });
-  EXPECT_NE(rest.find("joint 'root' has a rest orientation that is not a rotation"), std::string::npos)
+  const std::string rest = testing::InvalidInputMessage([&] { Skeleton().AddJoint(joint); });
+  EXPECT_NE(rest.find("joint 'root' has a rest orientation that is not a rotation"),
+            std::string::npos)
       << rest;
   joint.parent_from_joint_rest.setIdentity();
   joint.channels = {DofType::kRx, DofType::kRx};
-  const std::string twice = message_of([&] { Skeleton().AddJoint(joint); });
+  const std::string twice = testing::InvalidInputMessage([&] { Skeleton().AddJoint(joint); });
   EXPECT_NE(twice.find("channel Rx twice"), std::string::npos) << twice;
   BodyModel body = MakeCylinderBody(MakeSampleHumanoid());
   body.layout.dofs[0].frame_index = 1000;
-  const std::string layout = message_of([&] { body.Validate(); });
+  const std::string layout = testing::InvalidInputMessage([&] { body.Validate(); });
   EXPECT_NE(layout.find("is not a channel of joint"), std::string::npos) << layout;
   for (const std::string& message : {rest, twice, layout}) {
     EXPECT_EQ(message.find("check '"), std::string::npos) << message;
@@ -48,6 +39,7 @@ TEST(Skeleton, ValidationMessagesCarryNoCheckText) {
   }
 }
 
+// Malformed compressed rows used to be read out of range by Validate (and SkinningModel).
 TEST(SkinMesh, ValidateRejectsMalformedWeightRows) {
   const BodyModel body = MakeCylinderBody(MakeSampleHumanoid());
   ASSERT_NO_THROW(body.Validate());

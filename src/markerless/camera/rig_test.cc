@@ -8,6 +8,7 @@
 #include <set>
 
 #include "markerless/util/error.h"
+#include "markerless/util/testing.h"
 
 namespace markerless {
 namespace {
@@ -15,17 +16,7 @@ namespace {
 using ::testing::HasSubstr;
 constexpr double kPi = std::numbers::pi;
 
-// The message of the InvalidInputError that f throws (fails the test when it throws nothing).
-template <typename F>
-std::string InvalidInputMessage(F&& f) {
-  try {
-    f();
-  } catch (const InvalidInputError& error) {
-    return error.what();
-  }
-  ADD_FAILURE() << "no InvalidInputError";
-  return "";
-}
+using testing::InvalidInputMessage;
 
 void ExpectRingGeometry(const Rig& rig, const RingRigOptions& options) {
   ASSERT_EQ(rig.NumCameras(), options.num_cameras);

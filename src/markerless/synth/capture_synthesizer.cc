@@ -394,71 +394,67 @@ SynthSummary SynthesizeCapture(const Skeleton& skeleton, const Motion& motion,
 
   for (int block_start = 0; block_start < num_frames; block_start += kBlockFrames) {
     const int block_size = std::min(kBlockFrames, num_frames - block_start);
-    {
-      // Skin every frame of the block (one task per frame).
-      pool.ForEach(block_size, [&](int i) {
-        const int frame = block_start + i;
-        SkinningScratch& scratch = skin_scratch.Local();
-        PoseSkin(skinning, placed.frames.row(frame).transpose(), &scratch);
-        block_vertices[i].assign(scratch.vertices.begin(), scratch.vertices.end());
-        joints[frame] = EvalJointPositions(eval_joints, scratch.world_from_joint);
+    // Skin every frame of the block (one task per frame).
+    pool.ForEach(block_size, [&](int i) {
+      const int frame = block_start + i;
+      SkinningScratch& scratch = skin_scratch.Local();
+      PoseSkin(skinning, placed.frames.row(frame).transpose(), &scratch);
+      block_vertices[i].assign(scratch.vertices.begin(), scratch.vertices.end());
+      joints[frame] = EvalJointPositions(eval_joints, scratch.world_from_joint);
+    });
+    // Render every (frame, camera) of the block.
+    pool.ForEach(block_size * num_cameras, [&](int item) {
+      const int i = item / num_cameras, camera_index = item % num_cameras;
+      const int frame = block_start + i;
+      const Camera& camera = rig.cameras[camera_index];
+      RenderScratch& scratch = render_scratch.Local();
+      RandomStream random(options.seed,
+                          SynthStreamId(SynthStream::kActorFrame, frame, camera_index));
+      // Isolated: a nested parallel region inside must not pick up another item that would
+      // reuse this thread's scratch.
+      pool.Isolated([&] {
+        renderer.Render(camera_index, actor_start_s + frame / options.frame_rate_hz,
+                        block_vertices[i], 1.0, random, &scratch.colour, &scratch.mask);
       });
-      // Render every (frame, camera) of the block.
-      pool.ForEach(block_size * num_cameras, [&](int item) {
-        const int i = item / num_cameras, camera_index = item % num_cameras;
-        const int frame = block_start + i;
-        const Camera& camera = rig.cameras[camera_index];
-        RenderScratch& scratch = render_scratch.Local();
-        RandomStream random(options.seed,
-                            SynthStreamId(SynthStream::kActorFrame, frame, camera_index));
-        // Isolated: a nested parallel region inside must not pick up another item that would
-        // reuse this thread's scratch.
-        pool.Isolated([&] {
-          renderer.Render(camera_index, actor_start_s + frame / options.frame_rate_hz,
-                          block_vertices[i], 1.0, random, &scratch.colour, &scratch.mask);
-        });
-        WritePng(root / FramePath("frames", camera.name, frame), scratch.colour);
-        WritePng(root / FramePath("ground_truth/masks", camera.name, frame),
-                 MaskToGray(scratch.mask));
-        // The check: each ground-truth joint that projects into the image lands on the mask.
-        std::int64_t inside = 0, hits = 0;
-        for (const Eigen::Vector3d& joint_in_world : joints[frame]) {
-          const std::optional<Eigen::Vector2d> pixel = camera.Project(joint_in_world);
-          if (!pixel || !camera.InImage(*pixel)) continue;
-          ++inside;
-          // Pixel (x, y) covers [x - 0.5, x + 0.5) x [y - 0.5, y + 0.5) (camera.h).
-          const int x = static_cast<int>(std::floor(pixel->x() + 0.5));
-          const int y = static_cast<int>(std::floor(pixel->y() + 0.5));
-          if (scratch.mask.Get(x, y)) ++hits;
-        }
-        in_image[static_cast<std::size_t>(frame) * num_cameras + camera_index] = inside;
-        in_mask[static_cast<std::size_t>(frame) * num_cameras + camera_index] = hits;
-        actor_visible[static_cast<std::size_t>(frame) * num_cameras + camera_index] =
-            scratch.mask.Count() > 0;
-      });
-    }
+      WritePng(root / FramePath("frames", camera.name, frame), scratch.colour);
+      WritePng(root / FramePath("ground_truth/masks", camera.name, frame),
+               MaskToGray(scratch.mask));
+      // The check: each ground-truth joint that projects into the image lands on the mask.
+      std::int64_t inside = 0, hits = 0;
+      for (const Eigen::Vector3d& joint_in_world : joints[frame]) {
+        const std::optional<Eigen::Vector2d> pixel = camera.Project(joint_in_world);
+        if (!pixel || !camera.InImage(*pixel)) continue;
+        ++inside;
+        // Pixel (x, y) covers [x - 0.5, x + 0.5) x [y - 0.5, y + 0.5) (camera.h).
+        const int x = static_cast<int>(std::floor(pixel->x() + 0.5));
+        const int y = static_cast<int>(std::floor(pixel->y() + 0.5));
+        if (scratch.mask.Get(x, y)) ++hits;
+      }
+      in_image[static_cast<std::size_t>(frame) * num_cameras + camera_index] = inside;
+      in_mask[static_cast<std::size_t>(frame) * num_cameras + camera_index] = hits;
+      actor_visible[static_cast<std::size_t>(frame) * num_cameras + camera_index] =
+          scratch.mask.Count() > 0;
+    });
     done_items += block_size * num_cameras;
     if (progress) progress(done_items, total_items);
   }
 
   for (int block_start = 0; block_start < num_background; block_start += kBlockFrames) {
     const int block_size = std::min(kBlockFrames, num_background - block_start);
-    {
-      pool.ForEach(block_size * num_cameras, [&](int item) {
-        const int index = block_start + item / num_cameras, camera_index = item % num_cameras;
-        const int period = index / bg_per_period, k = index % bg_per_period;
-        RenderScratch& scratch = render_scratch.Local();
-        RandomStream random(options.seed,
-                            SynthStreamId(SynthStream::kBackgroundFrame, index, camera_index));
-        pool.Isolated([&] {
-          renderer.RenderBackgroundOnly(camera_index,
-                                        period * period_length_s + k / options.frame_rate_hz,
-                                        period_gain[period], random, &scratch.colour);
-        });
-        WritePng(root / FramePath("background", rig.cameras[camera_index].name, index),
-                 scratch.colour);
+    pool.ForEach(block_size * num_cameras, [&](int item) {
+      const int index = block_start + item / num_cameras, camera_index = item % num_cameras;
+      const int period = index / bg_per_period, k = index % bg_per_period;
+      RenderScratch& scratch = render_scratch.Local();
+      RandomStream random(options.seed,
+                          SynthStreamId(SynthStream::kBackgroundFrame, index, camera_index));
+      pool.Isolated([&] {
+        renderer.RenderBackgroundOnly(camera_index,
+                                      period * period_length_s + k / options.frame_rate_hz,
+                                      period_gain[period], random, &scratch.colour);
       });
-    }
+      WritePng(root / FramePath("background", rig.cameras[camera_index].name, index),
+               scratch.colour);
+    });
     done_items += block_size * num_cameras;
     if (progress) progress(done_items, total_items);
   }

@@ -458,10 +458,11 @@ void AnnealedParticleFilter::Impl::Refine(const FrameObservations& obs, FrameEst
     estimate->state = found.state;
     estimate->energy = EnergyOfState(obs, found.state, &estimate->terms);
     ++estimate->evaluations;
+    Eigen::VectorXd shift(dofs);
+    for (int d = 0; d < dofs; ++d) shift[d] = Difference(d, found.state[d], start[d]);
     for (int i = 0; i < particles.rows(); ++i)
       for (int d = 0; d < dofs; ++d)
-        particles(i, d) =
-            Constrain(info[d], particles(i, d) + Difference(d, found.state[d], start[d]));
+        particles(i, d) = Constrain(info[d], particles(i, d) + shift[d]);
   }
   estimate->refine_evaluations = estimate->evaluations - evaluations_before;
 }

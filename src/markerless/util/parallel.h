@@ -13,7 +13,6 @@
 
 #include <functional>
 #include <memory>
-#include <optional>
 #include <vector>
 
 namespace markerless {
@@ -60,17 +59,18 @@ class PerWorker {
   PerWorker(const WorkerPool& pool, std::function<T()> make = [] { return T(); })
       : pool_(pool), make_(std::move(make)), slots_(pool.NumThreads()) {}
 
-  // The calling worker's T. Only that worker touches its slot, so no lock is needed.
+  // The calling worker's T. Only that worker touches its slot, so no lock is needed. Each T is
+  // its own allocation, so workers writing their scratch do not share cache lines.
   T& Local() {
-    std::optional<T>& slot = slots_[pool_.WorkerIndex()];
-    if (!slot) slot.emplace(make_());
+    std::unique_ptr<T>& slot = slots_[pool_.WorkerIndex()];
+    if (!slot) slot = std::make_unique<T>(make_());
     return *slot;
   }
 
  private:
   const WorkerPool& pool_;
   std::function<T()> make_;
-  std::vector<std::optional<T>> slots_;
+  std::vector<std::unique_ptr<T>> slots_;
 };
 
 }  // namespace markerless

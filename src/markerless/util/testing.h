@@ -7,8 +7,21 @@
 #include <gtest/gtest.h>
 
 #include "markerless/util/data_path.h"
+#include "markerless/util/error.h"
 
 namespace markerless::testing {
+
+// The message of the InvalidInputError that f throws (fails the test when it throws nothing).
+template <typename F>
+std::string InvalidInputMessage(F&& f) {
+  try {
+    f();
+  } catch (const InvalidInputError& error) {
+    return error.what();
+  }
+  ADD_FAILURE() << "no InvalidInputError";
+  return "";
+}
 
 // A fresh empty folder under the system temp dir, unique to the running test.
 std::filesystem::path MakeTempDir();
