@@ -364,6 +364,10 @@ Eigen::VectorXd FitStateToPositions(const Skeleton& skeleton, const DofLayout& l
                      EvalJointName(static_cast<EvalJoint>(i)));
   layout.Validate(skeleton);
   CheckEvalJointSet(skeleton, eval_joints);
+  MARKERLESS_CHECK(options.free_dofs.empty() ||
+                       static_cast<int>(options.free_dofs.size()) == layout.Size(),
+                   "free_dofs has {} entries, the layout {} DOF", options.free_dofs.size(),
+                   layout.Size());
 
   const int n = layout.Size();
   EvalJointResidual residual_of(skeleton, layout, eval_joints, target_in_world);
@@ -388,6 +392,10 @@ Eigen::VectorXd FitStateToPositions(const Skeleton& skeleton, const DofLayout& l
       if (need_jacobian) {
         // Forward differences, stepping inward at an upper limit.
         for (int k = 0; k < n; ++k) {
+          if (!options.free_dofs.empty() && !options.free_dofs[k]) {
+            jacobian.col(k).setZero();
+            continue;
+          }
           probe = state;
           const double h = state[k] + options.jacobian_step > layout.dofs[k].limits.upper
                                ? -options.jacobian_step
@@ -407,7 +415,8 @@ Eigen::VectorXd FitStateToPositions(const Skeleton& skeleton, const DofLayout& l
       for (int k = 0; k < n; ++k) {
         const ChannelLimits& limits = layout.dofs[k].limits;
         const bool held = (state[k] <= limits.lower && gradient[k] > 0) ||
-                          (state[k] >= limits.upper && gradient[k] < 0);
+                          (state[k] >= limits.upper && gradient[k] < 0) ||
+                          (!options.free_dofs.empty() && !options.free_dofs[k]);
         if (held) {
           system.row(k).setZero();
           system.col(k).setZero();

@@ -37,6 +37,7 @@
 #include <Eigen/Core>
 
 #include <string>
+#include <vector>
 
 #include "markerless/body/dof_layout.h"
 #include "markerless/body/joint_map.h"
@@ -61,6 +62,8 @@ struct StateFitOptions {
   double tolerance_m = 1e-7;            // stop when the RMS joint error improves less than this [m]
   double initial_damping = 1e-3;        // lambda, relative to the diagonal of J^T J
   double jacobian_step = 1e-6;          // forward-difference step [rad or m]
+  std::vector<char> free_dofs{};        // empty: every DOF; else non-zero for the DOFs the fit
+                                        // may change (one per layout DOF; the others stay)
   bool Check() const;                   // true when every field is finite and in range
 };
 

@@ -75,6 +75,25 @@ void AddTrackerModelFlags(CLI::App* app, std::string* temporal, InitialStddevOpt
       ->capture_default_str();
 }
 
+void AddAutoStartFlags(CLI::App* app, AutoStartOptions* start) {
+  app->add_option("--start-headings", start->headings,
+                  "--init auto: heading sectors searched (each 360/H degrees wide)")
+      ->check(CLI::Range(1, 72))
+      ->capture_default_str();
+  app->add_option("--start-limb-rounds", start->limb_rounds,
+                  "--init auto: rounds of the four limb searches per heading sector")
+      ->check(CLI::Range(0, 8))
+      ->capture_default_str();
+  app->add_option("--start-passes", start->anneal_passes,
+                  "--init auto: full-state annealing passes per heading sector")
+      ->check(CLI::Range(0, 8))
+      ->capture_default_str();
+  app->add_option("--start-candidates", start->candidates,
+                  "--init auto: candidates drawn per search (0: 2 N)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+}
+
 void AddRobustnessFlags(CLI::App* app, AnnealingOptions* annealing) {
   app->add_option("--velocity-noise", annealing->velocity_noise_gain,
                   "Adaptive proposals: the first layer's stddev of each DOF is max(P_0, G |last "

@@ -58,7 +58,10 @@ void AddTrackerModelFlags(CLI::App* app, std::string* temporal, InitialStddevOpt
 // --recovery, --recovery-attempts K, --recovery-candidates K, --no-heading-search, into
 // *annealing.
 struct AnnealingOptions;
+struct AutoStartOptions;
 void AddRobustnessFlags(CLI::App* app, AnnealingOptions* annealing);
+// --start-headings, --start-limb-rounds, --start-passes, --start-candidates (--init auto).
+void AddAutoStartFlags(CLI::App* app, AutoStartOptions* start);
 
 // The tracking-layout flags of a body built for tracking (`body`, `track`, `experiment`):
 // --spine / --no-spine, --ankles, --wrists into *layout (its values on entry are the defaults).

@@ -71,10 +71,15 @@ int RunTrack(int argc, char** argv) {
       ->check(CLI::IsMember({"auto", "capture", "segment", "truth"}))
       ->capture_default_str();
   app.add_option("--init", options.init,
-                 "Initial pose: truth (fit to the ground-truth joints of the first frame), "
-                 "standing (searched from the silhouettes), or a pose file (state.csv format or "
-                 "JSON {\"dof\": value}); default truth when the capture has ground-truth joints");
+                 "Initial pose: truth (fit to the ground-truth joints of the first frame), auto "
+                 "(any pose and heading searched from the first frame's silhouettes), standing "
+                 "(the standing pose placed and turned by the silhouettes), or a pose file "
+                 "(state.csv format or JSON {\"dof\": value}); default truth when the capture "
+                 "has ground-truth joints, else auto");
   AddFramesFlag(&app, &options.frames, "Capture frames to track");
+  app.add_flag("--no-ground-truth", options.no_ground_truth,
+               "Read nothing of the capture's ground truth, as on a real capture (refuses --init "
+               "truth, --masks truth, and a built-in skin without --skeleton)");
   app.add_option("--particles,-n", annealing.particles, "Particles per layer N")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -87,6 +92,7 @@ int RunTrack(int argc, char** argv) {
   std::string temporal = TemporalModelName(annealing.temporal);
   AddTrackerModelFlags(&app, &temporal, &options.sigma);
   AddRobustnessFlags(&app, &annealing);
+  AddAutoStartFlags(&app, &options.auto_start);
   AddLayoutFlags(&app, &options.layout);
   std::string schedule = annealing.hierarchical ? "hierarchical" : "flat";
   app.add_option("--schedule", schedule,
@@ -118,7 +124,7 @@ int RunTrack(int argc, char** argv) {
       "  markerless track walk_capture --body procedural --out walk_result\n"
       "  markerless track walk_capture --body makehuman:proxy741 --particles 200 --layers 10 \\\n"
       "      --resolution 160 --frames 0:299 --seed 3 --out walk_mh --overwrite\n"
-      "  markerless track real_capture --body subject.glb --init standing --out real_result");
+      "  markerless track real_capture --body subject.glb --init auto --out real_result");
   MARKERLESS_PARSE_FLAGS(app, argc, argv);
   ApplyVerbosity(verbosity);
   annealing.temporal = TemporalModelFromName(temporal);

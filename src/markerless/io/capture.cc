@@ -482,7 +482,9 @@ Capture::Capture(Capture&&) noexcept = default;
 Capture& Capture::operator=(Capture&&) noexcept = default;
 Capture::~Capture() = default;
 
-Capture Capture::Open(const fs::path& dir) {
+Capture Capture::Open(const fs::path& dir) { return Open(dir, CaptureOpenOptions{}); }
+
+Capture Capture::Open(const fs::path& dir, const CaptureOpenOptions& options) {
   std::error_code error;
   if (!fs::is_directory(dir, error))
     MARKERLESS_THROW(IoError, "{}: no such capture folder", dir.string());
@@ -493,6 +495,11 @@ Capture Capture::Open(const fs::path& dir) {
   Capture capture;
   capture.dir_ = dir;
   capture.manifest_ = ReadCaptureManifest(manifest_path);
+  if (!options.ground_truth) {  // as if the manifest named no ground truth
+    capture.manifest_.ground_truth_masks = FrameSequence{};
+    capture.manifest_.ground_truth_motion.clear();
+    capture.manifest_.ground_truth_joints.clear();
+  }
   const CaptureManifest& m = capture.manifest_;
   const std::string prefix = CapturePrefix(dir);
 

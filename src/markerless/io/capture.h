@@ -115,9 +115,17 @@ GroundTruthJoints ReadGroundTruthJoints(const std::filesystem::path& path);
 //   - ground-truth motion and joints files present; the joints file readable, with frame_count
 //     frames.
 // Reading methods are const but not thread-safe (video readers are cached per camera).
+struct CaptureOpenOptions {
+  // false: the capture is opened as if its manifest named no ground truth (masks, motion,
+  // joints): those files are neither checked nor read, and the Capture offers none of them
+  // (`track --no-ground-truth`).
+  bool ground_truth = true;
+};
+
 class Capture {
  public:
   static Capture Open(const std::filesystem::path& dir);
+  static Capture Open(const std::filesystem::path& dir, const CaptureOpenOptions& options);
 
   Capture(Capture&&) noexcept;
   Capture& operator=(Capture&&) noexcept;

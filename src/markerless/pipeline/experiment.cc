@@ -32,19 +32,19 @@ namespace fs = std::filesystem;
 
 std::vector<ExperimentMotion> DefaultExperimentMotions(const fs::path& data_dir) {
   const fs::path cmu = data_dir / "cmu_asf_amc";
-  return {{"07_05", cmu / "07-walk.asf", cmu / "07_05-walk.amc"},
-          {"16_24", cmu / "16.asf", cmu / "16_24.amc"},
-          {"16_25", cmu / "16.asf", cmu / "16_25.amc"}};
+  return {{"07_05", cmu / "07-walk.asf", cmu / "07_05-walk.amc", ""},
+          {"16_24", cmu / "16.asf", cmu / "16_24.amc", ""},
+          {"16_25", cmu / "16.asf", cmu / "16_25.amc", ""}};
 }
 
 std::vector<ExperimentMotion> AccuracySetMotions(const fs::path& data_dir) {
   std::vector<ExperimentMotion> motions = DefaultExperimentMotions(data_dir);
   const fs::path varied = data_dir / "cmu_varied";
-  motions.push_back({"05_02", varied / "05.asf", varied / "05_02-dance.amc"});
-  motions.push_back({"10_05", varied / "10.asf", varied / "10_05-kick.amc"});
-  motions.push_back({"13_17", varied / "13.asf", varied / "13_17-boxing.amc"});
-  motions.push_back({"02_06", varied / "02.asf", varied / "02_06-bend_pickup.amc"});
-  motions.push_back({"64_01", varied / "64.asf", varied / "64_01-golf_swing.amc"});
+  motions.push_back({"05_02", varied / "05.asf", varied / "05_02-dance.amc", ""});
+  motions.push_back({"10_05", varied / "10.asf", varied / "10_05-kick.amc", ""});
+  motions.push_back({"13_17", varied / "13.asf", varied / "13_17-boxing.amc", ""});
+  motions.push_back({"02_06", varied / "02.asf", varied / "02_06-bend_pickup.amc", ""});
+  motions.push_back({"64_01", varied / "64.asf", varied / "64_01-golf_swing.amc", ""});
   motions.push_back({"13_29", "", varied / "13_29-jumping_jacks.bvh", "1:"});
   return motions;
 }

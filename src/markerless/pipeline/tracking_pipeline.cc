@@ -1,6 +1,7 @@
 #include "markerless/pipeline/tracking_pipeline.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
@@ -60,6 +61,14 @@ Json OptionsJson(const TrackingPipelineOptions& options, const AnnealedParticleF
   json["tracking_size"] = options.observation.tracking_size;
   json["contour_truncation"] = options.observation.contour_truncation;
   json["init_max_error_m"] = options.init_max_error_m;
+  json["no_ground_truth"] = options.no_ground_truth;
+  if (init == "auto") {
+    const AutoStartOptions& start = options.auto_start;
+    json["auto_start"] = {{"headings", start.headings},       {"candidates", start.candidates},
+                          {"refine_layers", start.refine_layers}, {"limb_rounds", start.limb_rounds},
+                          {"anneal_passes", start.anneal_passes}, {"anneal_scale", start.anneal_scale},
+                          {"max_lean", start.max_lean},         {"max_drop", start.max_drop}};
+  }
   if (!options.corrupt.empty()) json["corrupt"] = options.corrupt;
   json["layout_ankles"] = options.layout.ankles;
   json["layout_wrists"] = options.layout.wrists;
@@ -97,7 +106,7 @@ bool TrackingPipelineOptions::Check(std::string* why) const {
   if (out.empty()) return fail("no result folder given (--out)");
   std::string reason;
   if (!annealing.Check(&reason) || !sigma.Check(&reason) || !energy.Check(&reason) ||
-      !observation.Check(&reason))
+      !observation.Check(&reason) || !auto_start.Check(&reason))
     return fail(reason);
   if (log_every < 0) return fail(fmt::format("--log-every {} is negative", log_every));
   if (!corrupt.empty()) {
@@ -119,6 +128,16 @@ BodyModel LoadTrackingBody(const TrackingPipelineOptions& options, const Capture
                      "--skeleton only applies to a built-in skin (procedural, cylinders, "
                      "makehuman), not to the body file '{}'",
                      options.body);
+    if (options.no_ground_truth) {
+      const fs::path file = fs::weakly_canonical(fs::absolute(options.body));
+      const fs::path truth_dir = fs::weakly_canonical(fs::absolute(capture.dir() / "ground_truth"));
+      const auto [end, unused] =
+          std::mismatch(truth_dir.begin(), truth_dir.end(), file.begin(), file.end());
+      MARKERLESS_REQUIRE(end != truth_dir.end(),
+                         "--body {} with --no-ground-truth: the file lies in the capture's "
+                         "ground_truth folder",
+                         options.body);
+    }
     *description = options.body;
     BodyModel body = LoadBody(options.body);
     body.Validate();
@@ -134,6 +153,11 @@ BodyModel LoadTrackingBody(const TrackingPipelineOptions& options, const Capture
   Skeleton skeleton;
   std::string skeleton_source;
   const fs::path truth_body = capture.dir() / kGroundTruthBody;
+  MARKERLESS_REQUIRE(!options.no_ground_truth || !options.skeleton.empty(),
+                     "--body {} with --no-ground-truth: a built-in skin would be built on the "
+                     "capture's ground-truth skeleton; pass --skeleton SPEC (e.g. humanoid, an ASF "
+                     "or BVH of your own) or a body file",
+                     options.body);
   if (!options.skeleton.empty()) {
     skeleton = LoadSkeletonSpec(options.skeleton, source);
     skeleton_source = options.skeleton;
@@ -175,10 +199,14 @@ TrackingPipelineSummary RunTrackingPipeline(
   if (fs::exists(options.out) && !options.overwrite)
     MARKERLESS_THROW(InvalidInputError, "{} exists; pass --overwrite to replace it",
                      options.out.string());
-  const Capture capture = Capture::Open(options.capture);
+  const Capture capture =
+      Capture::Open(options.capture, CaptureOpenOptions{.ground_truth = !options.no_ground_truth});
   const FrameRange range = ParseFrameRange(options.frames, capture.NumFrames());
   const int first_frame = range.first, last_frame = range.last;
   const int total = last_frame - first_frame + 1;
+  MARKERLESS_REQUIRE(!options.no_ground_truth || options.masks != "truth",
+                     "--masks truth reads the capture's ground-truth masks, which "
+                     "--no-ground-truth forbids; use auto, capture or segment");
   CaptureSegmenterOptions segmenter_options = options.segmenter;
   segmenter_options.threads = options.annealing.threads;
   MaskSource masks(capture, options.masks, segmenter_options);
@@ -187,7 +215,10 @@ TrackingPipelineSummary RunTrackingPipeline(
   result.masks = masks.kind();
   result.first_frame = first_frame;
   const BodyModel body = LoadTrackingBody(options, capture, &result.body);
-  const std::optional<GroundTruthJoints> truth = capture.ReadGroundTruthJoints();
+  // --no-ground-truth: the capture is opened as if it had no ground truth (nothing under
+  // ground_truth/ is checked or read).
+  const std::optional<GroundTruthJoints> truth =
+      options.no_ground_truth ? std::nullopt : capture.ReadGroundTruthJoints();
   std::optional<EvalJointSet> eval_set;
   try {
     eval_set = MakeEvalJointSet(body.skeleton);
@@ -202,7 +233,10 @@ TrackingPipelineSummary RunTrackingPipeline(
 
   // Initial state (all but `standing`, which needs the first frame's observations).
   std::string init = options.init;
-  if (init.empty()) init = truth ? "truth" : "standing";
+  if (init.empty()) init = truth ? "truth" : "auto";
+  MARKERLESS_REQUIRE(!options.no_ground_truth || init != "truth",
+                     "--init truth needs the capture's ground truth, which --no-ground-truth "
+                     "forbids; use --init auto (the default), standing or a pose file");
   std::optional<Eigen::VectorXd> initial_state;
   if (init == "truth") {
     MARKERLESS_REQUIRE(truth.has_value(), "--init truth: capture {} has no ground-truth joints",
@@ -228,7 +262,7 @@ TrackingPipelineSummary RunTrackingPipeline(
                        result.body, capture.dir().string(), first_frame,
                        fit.final_mean_error_m * 1e3, fit.final_max_error_m * 1e3,
                        options.init_max_error_m * 1e3);
-  } else if (init != "standing") {
+  } else if (init != "standing" && init != "auto") {
     initial_state = ReadInitialState(init, body.layout);
   }
   if (initial_state) filter.Initialise(*initial_state);  // InvalidInputError outside the limits
@@ -240,7 +274,7 @@ TrackingPipelineSummary RunTrackingPipeline(
                        "first",
                        options.corrupt, corruption->second, first_frame, last_frame);
   }
-  result.init = init == "truth" || init == "standing" ? init : "file";
+  result.init = init == "truth" || init == "standing" || init == "auto" ? init : "file";
 
   // Everything is valid: stage the output.
   StagedDirectory staged(options.out, options.overwrite);
@@ -255,7 +289,8 @@ TrackingPipelineSummary RunTrackingPipeline(
                              {"seed", std::to_string(options.annealing.seed)},
                              {"body", result.body},
                              {"masks", result.masks},
-                             {"init", init}};
+                             {"init", init},
+                             {"ground_truth", options.no_ground_truth ? "not read" : "read"}};
   if (result.init == "truth")
     tracked.info.provenance["init_error_mm"] = fmt::format("{:.3f}", result.init_error_m * 1e3);
   tracked.body = body;
@@ -287,8 +322,22 @@ TrackingPipelineSummary RunTrackingPipeline(
         // The tracker warns about each empty view, naming camera and frame.
         if (!view.usable) ++result.empty_views;
       }
-      if (frame == first_frame && !initial_state) {
+      if (frame == first_frame && init == "standing") {
         filter.InitialiseStanding(observations, capture.manifest().world_up);
+      } else if (frame == first_frame && init == "auto") {
+        const AutoStartReport start =
+            filter.InitialiseAuto(observations, capture.manifest().world_up, options.auto_start);
+        result.init_energy = start.energy;
+        result.init_seconds = start.seconds;
+        result.init_evaluations = start.evaluations;
+        tracked.info.provenance["init_energy"] = fmt::format("{:.6f}", start.energy);
+        tracked.info.provenance["init_evaluations"] = std::to_string(start.evaluations);
+        spdlog::info("frame {}: first pose searched from the silhouettes (heading sector {} of "
+                     "{}, energy {:.4f}, {} evaluations, {:.1f} s)",
+                     frame, start.sector, start.sector_energy.size(), start.energy,
+                     start.evaluations, start.seconds);
+        spdlog::debug("first pose search: best energy per heading sector: {:.4f}",
+                      fmt::join(start.sector_energy, ", "));
       }
       if (corruption && frame == corruption->second) {
         spdlog::info("frame {}: the state is put wrong ({}) before tracking it", frame,

@@ -20,10 +20,13 @@
 //             translation), then FitStateToPositions; a mean joint error above
 //             init_max_error_m means the body's skeleton does not match the ground truth
 //             (InvalidInputError);
-//   standing  AnnealedParticleFilter::InitialiseStanding (silhouettes only);
+//   auto      AnnealedParticleFilter::InitialiseAuto: any pose and heading searched from the
+//             first frame's silhouettes alone (AutoStartOptions);
+//   standing  AnnealedParticleFilter::InitialiseStanding (the standing pose placed and turned
+//             by the silhouettes);
 //   FILE      a state file: state.csv format (first row) or JSON {"<dof name>": value, ...}
 //             (DOFs not named keep the layout's base values);
-//   ""        truth when the capture has ground-truth joints, else standing.
+//   ""        truth when the capture has ground-truth joints, else auto.
 //
 // Determinism: with the same seed, state.csv, joints.json/.csv, motion.bvh/.asf/.amc and body.glb
 // are byte-identical for any --threads; log.csv (wall-clock seconds) and result.json (thread
@@ -65,7 +68,8 @@ struct TrackingPipelineOptions {
   // the walk 16_24 is unchanged, README).
   TrackingLayoutOptions layout{.spine = true};
   std::string masks = "auto";         // auto | capture | segment | truth
-  std::string init;                   // "" (auto) | truth | standing | FILE
+  std::string init;                   // "" (truth if known, else auto) | truth | auto | standing | FILE
+  AutoStartOptions auto_start;        // init auto: the first pose search
   double init_max_error_m = 0.030;    // init truth: largest accepted mean joint error [m]
   std::string frames;                 // capture frames (pipeline/option_values.h): "" all | "N" | "A:B" (inclusive)
   AnnealingOptions annealing;         // particles, layers, survival rate, temporal, seed, threads
@@ -79,6 +83,11 @@ struct TrackingPipelineOptions {
   // put wrong by PART (heading, left_arm, right_arm, left_leg, right_leg); FRAME must be tracked
   // and not the first tracked frame.
   std::string corrupt;
+  // Track as on a capture without any truth (`--no-ground-truth`): nothing under ground_truth/
+  // is read (no joint errors in the log or summary), and what would need it is refused before
+  // anything is written: init truth, masks truth, a built-in skin without `skeleton` (it would
+  // be built on the ground-truth skeleton), a body file inside the capture's ground_truth/.
+  bool no_ground_truth = false;
   std::string command_line;           // recorded in result.json's provenance
 
   // False (with the reason in *why) for an empty capture or out, bad tracker settings, a
@@ -98,9 +107,12 @@ struct TrackingProgress {
 struct TrackingPipelineSummary {
   std::filesystem::path result_dir;
   std::string masks;                  // where the masks came from: capture | segment | truth
-  std::string init;                   // truth | standing | file
+  std::string init;                   // truth | auto | standing | file
   std::string body;                   // body description (file or spec + skeleton source)
   double init_error_m = 0;            // init truth: mean joint error of the fitted state [m]
+  double init_energy = 0;             // init auto: energy of the pose found
+  double init_seconds = 0;            // init auto: its search's wall time
+  int init_evaluations = 0;           // init auto: its likelihood evaluations
   int first_frame = 0;
   int frames = 0;                     // tracked
   int lost_frames = 0;

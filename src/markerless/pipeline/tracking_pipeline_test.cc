@@ -1,4 +1,5 @@
 #include "markerless/pipeline/tracking_pipeline.h"
+#include "markerless/pipeline/eval_pipeline.h"
 
 #include <gtest/gtest.h>
 
@@ -391,6 +392,77 @@ TEST(TrackingPipelineTest, FailingRunKeepsThePartialResult) {
   RunTrackingPipeline(interrupted);
   const TrackingResult complete = ReadTrackingResult(dir / "complete");
   for (int k = 0; k < 3; ++k) EXPECT_EQ(stopped.states[k], complete.states[k]);
+}
+
+// --no-ground-truth reads nothing under ground_truth/: with every ground-truth file replaced by
+// garbage it still tracks (from the automatic first pose), while a run that reads the truth fails
+// on the first of them; what would need the truth is refused by name before anything is written;
+// `eval` scores the result afterwards.
+TEST(TrackingPipelineTest, NoGroundTruthReadsNothingOfTheTruthAndRefusesWhatNeedsIt) {
+  const fs::path dir = testing::MakeTempDir();
+  const fs::path capture = dir / "capture";
+  fs::copy(Capture2(), capture, fs::copy_options::recursive);
+  for (const char* name : {"joints.json", "motion.bvh", "body.glb"}) {
+    ASSERT_TRUE(fs::exists(capture / "ground_truth" / name)) << name;
+    std::ofstream(capture / "ground_truth" / name, std::ios::trunc) << "not a ground-truth file";
+  }
+  TrackingPipelineOptions options = FastOptions(capture, dir / "result");
+  options.masks = "segment";
+  options.frames = "3:4";
+  options.annealing.particles = 30;
+  options.init = "";
+  options.body = "cylinders";     // cheap to render: the start search is ~20,000 evaluations
+  options.skeleton = "humanoid";  // the actor's proportions, not read from the capture
+  options.auto_start.headings = 4;
+  options.auto_start.limb_rounds = 1;
+  options.auto_start.anneal_passes = 1;
+  // Reading the truth fails on the garbage (so the run below could fail if it read any).
+  {
+    TrackingPipelineOptions reading = options;
+    reading.out = dir / "reading";
+    EXPECT_THROW(RunTrackingPipeline(reading), Error);
+    EXPECT_FALSE(fs::exists(dir / "reading"));
+  }
+  options.no_ground_truth = true;
+  const TrackingPipelineSummary summary = RunTrackingPipeline(options);
+  EXPECT_EQ(summary.frames, 2);
+  EXPECT_EQ(summary.init, "auto");  // the default without ground truth
+  EXPECT_GT(summary.init_evaluations, 0);
+  EXPECT_FALSE(summary.mean_joint_error_m.has_value());
+  const TrackingResult read = ReadTrackingResult(dir / "result");
+  EXPECT_EQ(read.info.provenance.at("ground_truth"), "not read");
+  ExpectContains(read.info.options_json, "\"no_ground_truth\":true");
+
+  // Refused, naming the flag, with nothing written.
+  const auto refused = [&](TrackingPipelineOptions bad, const std::string& part) {
+    bad.out = dir / "refused";
+    ExpectContains(ErrorOf<InvalidInputError>([&] { RunTrackingPipeline(bad); }), part);
+    EXPECT_FALSE(fs::exists(dir / "refused"));
+  };
+  TrackingPipelineOptions bad = options;
+  bad.init = "truth";
+  refused(bad, "--init truth");
+  bad = options;
+  bad.masks = "truth";
+  refused(bad, "--masks truth");
+  bad = options;
+  bad.skeleton = "";
+  refused(bad, "--skeleton");
+  bad = options;
+  bad.skeleton = "";
+  bad.body = (capture / "ground_truth" / "body.glb").string();
+  refused(bad, "ground_truth folder");
+
+  // eval afterwards, against the intact capture's truth: the result is scored.
+  EvalPipelineOptions eval;
+  eval.capture = Capture2();
+  eval.result = dir / "result";
+  eval.plots = false;
+  eval.out = dir / "eval";
+  const EvalPipelineSummary scored = RunEvalPipeline(eval);
+  EXPECT_EQ(scored.evaluation.frames.size(), 2u);
+  EXPECT_TRUE(std::isfinite(scored.evaluation.summary.mpjpe_mm)) << scored.evaluation.summary.mpjpe_mm;
+  std::printf("no-ground-truth start on the test capture: %s\n", scored.evaluation.OneLine().c_str());
 }
 
 }  // namespace

@@ -9,6 +9,7 @@ markerless_add_library(track
     annealing.cc
     part_diagnostics.cc
     state_corruption.cc
+    start_poses.cc
     tracker.cc
   PUBLIC_LINK markerless_render markerless_camera markerless_body markerless_image
     markerless_util
@@ -23,3 +24,4 @@ markerless_add_test(track tracker_test SOURCES tracker_test.cc LINK markerless_t
 markerless_add_benchmark(track tracker_benchmark SOURCES tracker_benchmark.cc LINK markerless_track markerless_io)
 markerless_add_test(track part_diagnostics_test SOURCES part_diagnostics_test.cc LINK markerless_track)
 markerless_add_test(track state_corruption_test SOURCES state_corruption_test.cc LINK markerless_track)
+markerless_add_test(track start_poses_test SOURCES start_poses_test.cc LINK markerless_track)

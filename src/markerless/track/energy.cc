@@ -187,7 +187,8 @@ MARKERLESS_POPCNT_CLONES MaskComparison CompareMaskWords(const BitMask& model_ma
 }  // namespace
 
 void SilhouetteEnergy::CompareView(const ViewObservation& view, EnergyScratch* scratch,
-                                   double* silhouette, double* contour) const {
+                                   double* silhouette, double* contour,
+                                   double* unexplained) const {
   const BitMask& model_mask = scratch->rendered;
   const BitMask& observed = view.mask;
   if (model_mask.width() != observed.width() || model_mask.height() != observed.height())
@@ -200,6 +201,10 @@ void SilhouetteEnergy::CompareView(const ViewObservation& view, EnergyScratch* s
   *silhouette = union_area > 0 ? static_cast<double>(c.xor_count) / union_area : 0.0;
   *contour =
       c.contour_count > 0 ? c.contour_sum / (static_cast<double>(tau) * c.contour_count) : 1.0;
+  if (unexplained)
+    *unexplained = view.area > 0 ? static_cast<double>(c.xor_count + view.area - c.model_count) /
+                                       (2.0 * static_cast<double>(view.area))
+                                 : 0.0;
 }
 
 double SilhouetteEnergy::Evaluate(const FrameObservations& observations,
@@ -215,14 +220,15 @@ double SilhouetteEnergy::Evaluate(const FrameObservations& observations,
     MARKERLESS_THROW(InvalidInputError, "energy: none of the {} views has an observed silhouette",
                      observations.views.size());
   PoseBody(frame, scratch);
-  double silhouette_sum = 0, contour_sum = 0;
+  double silhouette_sum = 0, contour_sum = 0, unexplained_sum = 0;
   for (const ViewObservation& view : observations.views) {
     if (!view.usable) continue;
     RenderPosed(view, scratch);
-    double silhouette = 0, contour = 0;
-    CompareView(view, scratch, &silhouette, &contour);
+    double silhouette = 0, contour = 0, unexplained = 0;
+    CompareView(view, scratch, &silhouette, &contour, terms ? &unexplained : nullptr);
     silhouette_sum += silhouette;
     contour_sum += contour;
+    unexplained_sum += unexplained;
   }
   const double silhouette = silhouette_sum / usable;
   const double contour = contour_sum / usable;
@@ -232,6 +238,7 @@ double SilhouetteEnergy::Evaluate(const FrameObservations& observations,
     terms->silhouette = silhouette;
     terms->contour = contour;
     terms->views = usable;
+    terms->unexplained = unexplained_sum / usable;
   }
   return total;
 }

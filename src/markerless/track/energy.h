@@ -45,6 +45,9 @@ struct EnergyTerms {
   double silhouette = 0;  // (1/N_v) sum_v D_s(v)
   double contour = 0;     // (1/N_v) sum_v D_c(v) (before alpha)
   int views = 0;          // N_v
+  // (1/N_v) sum_v |O_v and not M_v| / |O_v|: observed foreground the model leaves unexplained
+  // (not part of E; free from the same counts).
+  double unexplained = 0;
 };
 
 // Per-thread scratch of SilhouetteEnergy (one per thread; no allocation after warm-up, i.e. the
@@ -94,8 +97,9 @@ class SilhouetteEnergy {
   void RenderPosed(const ViewObservation& view, EnergyScratch* scratch) const;
   // D_s and D_c of scratch->rendered against the view (one fused pass over the mask words:
   // xor/popcount and the model contour by word shifts, its set bits visited by ctz).
+  // unexplained (optional): |O_v and not M_v| / |O_v| = (xor + |O_v| - |M_v|) / (2 |O_v|).
   void CompareView(const ViewObservation& view, EnergyScratch* scratch, double* silhouette,
-                   double* contour) const;
+                   double* contour, double* unexplained = nullptr) const;
 
  private:
   const SkinningModel* model_;

@@ -18,9 +18,11 @@
 #include "markerless/body/skinning.h"
 #include "markerless/geometry/rotation.h"
 #include "markerless/track/annealing.h"
+#include "markerless/track/start_poses.h"
 #include "markerless/util/error.h"
 #include "markerless/util/parallel.h"
 #include "markerless/util/random.h"
+#include "markerless/util/require.h"
 #include "markerless/util/timer.h"
 
 namespace markerless {
@@ -39,6 +41,7 @@ constexpr int kStandingRefinePasses = 1;
 constexpr int kRecoveryLayerBase = 2048;
 constexpr int kRecoveryLayersPerAttempt = 16;
 constexpr int kHeadingAttempt = kNumTrackedParts;  // attempts 1..4: limbs (TrackedPart), 5: heading
+constexpr int kPairAttempt = kHeadingAttempt + 1;  // 6, 7: the first-pose search's leg / arm pairs
 constexpr int kSearchResampleSlot = (1 << 20) - 1;
 constexpr int kMaxSearchCandidates = (1 << 20) - 2;
 
@@ -73,6 +76,8 @@ struct RotationGroup {
 struct ThreadScratch {
   EnergyScratch energy;
   Eigen::VectorXd frame;
+  SilhouetteRenderer part_renderer;  // one body part's triangles (no culling)
+  BitMask part_mask;
 };
 
 bool IsCircularRotation(const StateDof& dof, bool rotation) {
@@ -233,7 +238,8 @@ struct AnnealedParticleFilter::Impl {
         energy(model, energy_options),
         pool(annealing.threads),
         scratch(pool, [this] {
-          ThreadScratch s{EnergyScratch(model), Eigen::VectorXd(model.skeleton().NumChannels())};
+          ThreadScratch s{EnergyScratch(model), Eigen::VectorXd(model.skeleton().NumChannels()),
+                          SilhouetteRenderer(), BitMask()};
           return s;
         }),
         serial_scratch(model) {}
@@ -269,8 +275,8 @@ struct AnnealedParticleFilter::Impl {
   };
   // A recovery search (tracker.h file comment): K candidates from draw(i, random, row), then
   // refine_layers annealing layers perturbing the DOFs with stddev refine_stddev[d] > 0.
-  SearchResult Search(const FrameObservations& obs, int frame, int attempt,
-                      const Eigen::VectorXd& refine_stddev,
+  SearchResult Search(const FrameObservations& obs, int frame, int attempt, int candidates,
+                      int layers, const Eigen::VectorXd& refine_stddev,
                       const std::function<void(int, RandomStream&, Eigen::Ref<Eigen::RowVectorXd>)>&
                           draw);
   // The refinement's pattern search (tracker.h file comment) from `start` (energy start_energy).
@@ -280,15 +286,42 @@ struct AnnealedParticleFilter::Impl {
   double Difference(int d, double b, double a) const {
     return info[d].kind == DofKind::kCircular ? WrapAngle(b - a) : b - a;
   }
+  // A search over the DOFs of the parts in part_mask (bit p: TrackedPart p), from `base`.
+  // candidates / layers: K and refine_layers (0: RecoveryOptions'). Without a library, half the
+  // candidates draw those DOFs uniformly within the limits, half N(base, spread^2); with
+  // `library` (states), candidates 1..L copy them from each state exactly, then alternately a
+  // state + N(0, 0.1 rad) and a draw around `base` (one state per candidate for every part of
+  // the mask: a pair of limbs moves together). Random streams: attempt slot `attempt`.
+  SearchResult SearchParts(const FrameObservations& obs, int frame, int attempt,
+                           unsigned part_mask, const Eigen::VectorXd& base, int candidates,
+                           int layers, const std::vector<Eigen::VectorXd>* library);
   SearchResult SearchLimb(const FrameObservations& obs, int frame, int part,
-                          const Eigen::VectorXd& base);
+                          const Eigen::VectorXd& base, int candidates = 0, int layers = 0,
+                          const std::vector<Eigen::VectorXd>* library = nullptr) {
+    return SearchParts(obs, frame, part, 1u << part, base, candidates, layers, library);
+  }
+  // The standing pose over the silhouettes' centroid point (InitialiseStanding, before the
+  // heading), and the state indices of the root's translations (world x, y, z).
+  Eigen::VectorXd PlacedStandingState(const FrameObservations& obs, const Eigen::Vector3d& up,
+                                      std::array<int, 3>* translation);
+  const RotationGroup* RootRotation() const {
+    for (const RotationGroup& group : groups)
+      if (group.joint == 0) return &group;
+    return nullptr;
+  }
+  // The state with the root rotated by `turn` (a world rotation about the root's origin):
+  // R(q') = rest^T turn rest R(q).
+  Eigen::VectorXd TurnRoot(const Eigen::VectorXd& state, const Eigen::Matrix3d& turn) const;
   SearchResult SearchHeading(const FrameObservations& obs, int frame, const Eigen::VectorXd& base);
   // Diagnoses `state`, and (recovery enabled) searches suspect parts; updates *estimate.
   void Recover(const FrameObservations& obs, int frame, bool lost, FrameEstimate* estimate);
   double EnergyOfState(const FrameObservations& obs, const Eigen::VectorXd& state,
                        EnergyTerms* terms) {
     layout.FrameFromState(state, &serial_frame);
-    return energy.Evaluate(obs, serial_frame, &serial_scratch, terms);
+    EnergyTerms local_terms;
+    EnergyTerms* t = terms ? terms : &local_terms;
+    const double e = energy.Evaluate(obs, serial_frame, &serial_scratch, t);
+    return e + unexplained_weight * t->unexplained + Prior(state.transpose());
   }
 
   DofLayout layout;
@@ -318,6 +351,67 @@ struct AnnealedParticleFilter::Impl {
   std::vector<double> refine_energies;
   std::vector<double> search_energies, search_weights;
   std::vector<int> search_indices;
+
+  // The first-pose search's twist prior (AutoStartOptions::twist_weight), added to every energy
+  // while `prior_active`: sum_d prior_weight[d] (x_d - prior_centre[d])^2.
+  bool prior_active = false;
+  // The search's weight on EnergyTerms::unexplained (0 outside InitialiseAuto): a limb folded
+  // away or hidden behind the body explains nothing, so leaving foreground unexplained costs more
+  // than the energy alone says.
+  double unexplained_weight = 0.0;
+  Eigen::VectorXd prior_weight, prior_centre;
+  // Plus, over the knee hinges: fold_weight max(0, |x_d - prior_centre[d]| - kFoldStart)^2.
+  static constexpr double kFoldStart = 2.2;  // [rad] (126 degrees of knee flexion)
+  Eigen::VectorXd fold_weight;
+  double Prior(const Eigen::Ref<const Eigen::RowVectorXd>& x) const {
+    if (!prior_active) return 0.0;
+    double sum = 0.0;
+    for (int d = 0; d < x.size(); ++d) {
+      if (prior_weight[d] == 0 && fold_weight[d] == 0) continue;
+      const double delta = Difference(d, x[d], prior_centre[d]);
+      sum += prior_weight[d] * delta * delta;
+      const double fold = std::max(0.0, std::abs(delta) - kFoldStart);
+      sum += fold_weight[d] * fold * fold;
+    }
+    return sum;
+  }
+  // Per state DOF: 1 for the rotation DOFs of the knees (l_knee, r_knee), else 0.
+  Eigen::VectorXd KneeDofs() const {
+    Eigen::VectorXd knee = Eigen::VectorXd::Zero(layout.Size());
+    for (const char* name : {"l_knee", "r_knee"}) {
+      const std::optional<int> joint = FindJointByCanonicalName(model.skeleton(), name);
+      if (!joint) continue;
+      for (int d = 0; d < layout.Size(); ++d)
+        if (layout.dofs[d].joint == *joint && info[d].rotation) knee[d] = 1.0;
+    }
+    return knee;
+  }
+  // The first-pose search's torso stage scores E' = full_weight E + torso_weight T with
+  // T = mean over usable views of |M_torso and not O| / |M_torso| (the torso's pixels on
+  // background; views where it covers < 6 pixels are skipped, T = 1 when none remains): limbs
+  // still far from their place do not mask the torso's fit. torso_weight 0: E alone.
+  double torso_weight = 0.0, full_weight = 1.0;
+  // T of the pose whose skin EvaluateRows just posed in local->energy.skin.
+  double TorsoOff(const FrameObservations& obs, ThreadScratch* local) const {
+    const std::vector<Eigen::Vector3i>& triangles =
+        partition.triangles[static_cast<int>(TrackedPart::kTorso)];
+    double sum = 0.0;
+    int views = 0;
+    for (const ViewObservation& view : obs.views) {
+      if (!view.usable) continue;
+      local->part_renderer.Render(view.camera, local->energy.skin.vertices, triangles,
+                                  &local->part_mask);
+      const std::int64_t covered = local->part_mask.Count();
+      if (covered < 6) continue;
+      sum += static_cast<double>(CountAndNot(local->part_mask, view.mask)) /
+             static_cast<double>(covered);
+      ++views;
+    }
+    return views > 0 ? sum / views : 1.0;
+  }
+  // Per state DOF: 1 for the rotation DOF of the hips and spine joints (l_hip, r_hip, vl5, vl1,
+  // vt6) whose axis lies along the bone (|cos| > 0.7: the twist about the bone), else 0.
+  Eigen::VectorXd TwistDofs() const;
 
   bool initialised = false;
   ParticleMatrix particles;  // the resampled set the next frame starts from
@@ -539,17 +633,24 @@ void AnnealedParticleFilter::Impl::EvaluateRows(const FrameObservations& obs,
     ThreadScratch& local = scratch.Local();
     for (int i = begin; i < end; ++i) {
       layout.FrameFromState(set.row(i).transpose(), &local.frame);
-      (*out)[i] = energy.Evaluate(obs, local.frame, &local.energy);
+      if (unexplained_weight > 0) {
+        EnergyTerms terms;
+        (*out)[i] = energy.Evaluate(obs, local.frame, &local.energy, &terms) +
+                    unexplained_weight * terms.unexplained + Prior(set.row(i));
+      } else {
+        (*out)[i] = energy.Evaluate(obs, local.frame, &local.energy) + Prior(set.row(i));
+      }
+      if (torso_weight > 0) (*out)[i] = full_weight * (*out)[i] + torso_weight * TorsoOff(obs, &local);
     }
   });
 }
 
 AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::Search(
-    const FrameObservations& obs, int frame, int attempt, const Eigen::VectorXd& refine_stddev,
+    const FrameObservations& obs, int frame, int attempt, int candidates, int layers,
+    const Eigen::VectorXd& refine_stddev,
     const std::function<void(int, RandomStream&, Eigen::Ref<Eigen::RowVectorXd>)>& draw) {
-  const RecoveryOptions& recovery = options.recovery;
   const int n = options.particles, dofs = layout.Size();
-  const int k = recovery.candidates > 0 ? recovery.candidates : 2 * n;
+  const int k = candidates;
   const int layer_base = kRecoveryLayerBase + kRecoveryLayersPerAttempt * attempt;
   SearchResult result;
   search.resize(std::max(k, n), dofs);
@@ -576,7 +677,7 @@ AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::Search(
       }
   };
   keep_best();
-  for (int layer = 1; layer <= recovery.refine_layers; ++layer) {
+  for (int layer = 1; layer <= layers; ++layer) {
     const std::span<const double> energies(search_energies.data(), rows);
     const std::span<double> weights(search_weights.data(), rows);
     AnnealingWeights(energies, SolveAnnealingExponent(energies, options.survival_rate), weights);
@@ -600,24 +701,36 @@ AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::Search(
   return result;
 }
 
-AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::SearchLimb(
-    const FrameObservations& obs, int frame, int part, const Eigen::VectorXd& base) {
+AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::SearchParts(
+    const FrameObservations& obs, int frame, int attempt, unsigned part_mask,
+    const Eigen::VectorXd& base, int candidates, int layers,
+    const std::vector<Eigen::VectorXd>* library) {
   const int dofs = layout.Size();
   const double spread = options.recovery.spread;
+  const auto in_mask = [&](int d) { return ((part_mask >> partition.dof_part[d]) & 1u) != 0; };
   Eigen::VectorXd refine = Eigen::VectorXd::Zero(dofs);
   for (int d = 0; d < dofs; ++d)
-    if (partition.dof_part[d] == part) refine[d] = 0.5 * std::min(spread, stddev_cap[d] * 2.0);
-  const int k = options.recovery.candidates > 0 ? options.recovery.candidates
-                                                : 2 * options.particles;
-  return Search(obs, frame, part, refine,
+    if (in_mask(d)) refine[d] = 0.5 * std::min(spread, stddev_cap[d] * 2.0);
+  const int k = candidates > 0                    ? candidates
+                : options.recovery.candidates > 0 ? options.recovery.candidates
+                                                  : 2 * options.particles;
+  return Search(obs, frame, attempt, k, layers > 0 ? layers : options.recovery.refine_layers, refine,
                 [&](int i, RandomStream& random, Eigen::Ref<Eigen::RowVectorXd> row) {
                   row = base.transpose();
                   if (i == 0) return;  // the estimate itself
-                  const bool uniform = i < k / 2;
+                  const int entries = library ? static_cast<int>(library->size()) : 0;
+                  // Library: entries 1..L exactly, then alternately an entry + N(0, 0.1 rad)
+                  // and a draw around base; otherwise half uniform, half around base.
+                  const bool exact = i <= entries;
+                  const bool from_library = library && (exact || i % 2 == 0);
+                  const bool uniform = !library && i < k / 2;
                   for (int d = 0; d < dofs; ++d) {
-                    if (partition.dof_part[d] != part) continue;
+                    if (!in_mask(d)) continue;
                     const DofInfo& dof = info[d];
-                    if (uniform && dof.kind == DofKind::kCircular) {
+                    if (from_library) {
+                      const Eigen::VectorXd& pose = (*library)[(i - 1) % entries];
+                      row[d] = Constrain(dof, pose[d] + (exact ? 0.0 : 0.1 * random.Normal()));
+                    } else if (uniform && dof.kind == DofKind::kCircular) {
                       row[d] = random.Uniform(-kPi, kPi);
                     } else if (uniform && std::isfinite(dof.low) && std::isfinite(dof.high)) {
                       row[d] = random.Uniform(dof.low, dof.high);
@@ -664,7 +777,9 @@ AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::SearchH
   }
   Eigen::VectorXd refine(dofs);
   for (int d = 0; d < dofs; ++d) refine[d] = 2.0 * options.initial_stddev[d];
-  return Search(obs, frame, kHeadingAttempt, refine,
+  const int k = options.recovery.candidates > 0 ? options.recovery.candidates
+                                                : 2 * options.particles;
+  return Search(obs, frame, kHeadingAttempt, k, options.recovery.refine_layers, refine,
                 [&](int i, RandomStream& random, Eigen::Ref<Eigen::RowVectorXd> row) {
                   const Eigen::VectorXd& hypothesis = hypotheses[i % kHypotheses];
                   row = hypothesis.transpose();
@@ -1007,46 +1122,66 @@ double AnnealedParticleFilter::Evaluate(const FrameObservations& observations,
   return s.energy.Evaluate(observations, s.layout.FrameFromState(state), &scratch, terms);
 }
 
-Eigen::VectorXd AnnealedParticleFilter::InitialiseStanding(const FrameObservations& first_frame,
-                                                           const Eigen::Vector3d& world_up) {
-  Impl& s = *impl_;
-  MARKERLESS_CHECK(world_up.allFinite() && world_up.norm() > 1e-12, "world_up ({}, {}, {}) is not a direction",
-                   world_up.x(), world_up.y(), world_up.z());
-  const Eigen::Vector3d up = world_up.normalized();
-  const Skeleton& skeleton = s.model.skeleton();
-  const int dofs = s.layout.Size();
+Eigen::VectorXd AnnealedParticleFilter::Impl::TwistDofs() const {
+  const Skeleton& skeleton = model.skeleton();
+  Eigen::VectorXd twist = Eigen::VectorXd::Zero(layout.Size());
+  for (const char* name : {"l_hip", "r_hip", "vl5", "vl1", "vt6"}) {
+    const std::optional<int> joint = FindJointByCanonicalName(skeleton, name);
+    if (!joint) continue;
+    // Bone direction in the joint's frame: the mean of its children's offsets (or its end site).
+    Eigen::Vector3d bone = Eigen::Vector3d::Zero();
+    for (int c = 0; c < skeleton.NumJoints(); ++c)
+      if (skeleton.joint(c).parent == *joint) bone += skeleton.joint(c).offset_in_parent;
+    if (bone.norm() < 1e-6 && skeleton.joint(*joint).end_site) bone = *skeleton.joint(*joint).end_site;
+    if (bone.norm() < 1e-6) continue;
+    bone.normalize();
+    for (int d = 0; d < layout.Size(); ++d) {
+      const StateDof& dof = layout.dofs[d];
+      if (dof.joint != *joint || !info[d].rotation) continue;
+      const Joint& j = skeleton.joint(*joint);
+      const DofType type = j.channels[dof.frame_index - skeleton.ChannelOffset(*joint)];
+      const int axis = static_cast<int>(type) - static_cast<int>(DofType::kRx);
+      if (std::abs(bone[axis]) > 0.7) twist[d] = 1.0;
+    }
+  }
+  return twist;
+}
+
+Eigen::VectorXd AnnealedParticleFilter::Impl::PlacedStandingState(
+    const FrameObservations& obs, const Eigen::Vector3d& up, std::array<int, 3>* translation) {
+  const Skeleton& skeleton = model.skeleton();
+  const int dofs = layout.Size();
 
   // Standing pose: base-frame values, the mean of the limits (or the bound) where outside.
-  Eigen::VectorXd state = s.layout.SelectState(s.layout.base_frame);
+  Eigen::VectorXd state = layout.SelectState(layout.base_frame);
   for (int d = 0; d < dofs; ++d) {
-    const double low = s.info[d].low, high = s.info[d].high;
+    const double low = info[d].low, high = info[d].high;
     if (state[d] >= low && state[d] <= high) continue;
     state[d] = std::isfinite(low) && std::isfinite(high) ? 0.5 * (low + high)
                : std::isfinite(low)                      ? low
                                                          : high;
   }
 
-  // Root translation and rotation DOFs (root translations are in the world frame).
-  std::array<int, 3> translation{-1, -1, -1};
+  // Root translation DOFs (root translations are in the world frame).
+  *translation = {-1, -1, -1};
   for (int d = 0; d < dofs; ++d) {
-    const StateDof& dof = s.layout.dofs[d];
+    const StateDof& dof = layout.dofs[d];
     if (dof.joint != 0) continue;
     for (int a = 0; a < 3; ++a)
-      if (skeleton.FindChannel(0, static_cast<DofType>(a)) == dof.frame_index) translation[a] = d;
+      if (skeleton.FindChannel(0, static_cast<DofType>(a)) == dof.frame_index) (*translation)[a] = d;
   }
-  MARKERLESS_CHECK(translation[0] >= 0 && translation[1] >= 0 && translation[2] >= 0,
-                   "InitialiseStanding needs the root's three translations in the tracking state");
-  const RotationGroup* root_rotation = nullptr;
-  for (const RotationGroup& group : s.groups)
-    if (group.joint == 0) root_rotation = &group;
-  MARKERLESS_CHECK(root_rotation != nullptr,
-                   "InitialiseStanding needs the root's three rotations in the tracking state");
+  MARKERLESS_REQUIRE((*translation)[0] >= 0 && (*translation)[1] >= 0 && (*translation)[2] >= 0,
+                     "a pose search from the silhouettes needs the root's three translations in "
+                     "the tracking state");
+  MARKERLESS_REQUIRE(RootRotation() != nullptr,
+                     "a pose search from the silhouettes needs the root's three rotations in the "
+                     "tracking state");
 
   // Position: least-squares point nearest the rays through the silhouette centroids.
   Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
   Eigen::Vector3d b = Eigen::Vector3d::Zero();
   int rays = 0;
-  for (const ViewObservation& view : first_frame.views) {
+  for (const ViewObservation& view : obs.views) {
     if (!view.usable) continue;
     double sx = 0.0, sy = 0.0, count = 0.0;
     for (int y = 0; y < view.mask.height(); ++y)
@@ -1065,40 +1200,62 @@ Eigen::VectorXd AnnealedParticleFilter::InitialiseStanding(const FrameObservatio
     b += projector * centre;
     ++rays;
   }
-  MARKERLESS_CHECK(rays >= 2, "InitialiseStanding needs >= 2 usable views, got {}", rays);
+  MARKERLESS_REQUIRE(rays >= 2,
+                     "the first frame has {} view(s) with a silhouette; placing the person needs "
+                     "at least 2 (check the masks of that frame)",
+                     rays);
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(a);
-  MARKERLESS_CHECK(solver.eigenvalues()[0] > 1e-6 * solver.eigenvalues()[2],
-                   "InitialiseStanding: the silhouette rays are (nearly) parallel");
+  MARKERLESS_REQUIRE(solver.eigenvalues()[0] > 1e-6 * solver.eigenvalues()[2],
+                     "the cameras' rays through the silhouettes are (nearly) parallel: the "
+                     "person's position cannot be triangulated");
   const Eigen::Vector3d centre_point = a.ldlt().solve(b);
 
   // Move the root over the point, lowest skin vertex onto the floor up . x = 0.
-  Eigen::VectorXd frame = s.layout.FrameFromState(state);
-  PoseSkin(s.model, frame, &s.serial_scratch.skin);
+  Eigen::VectorXd frame = layout.FrameFromState(state);
+  PoseSkin(model, frame, &serial_scratch.skin);
   double lowest = kInf;
-  for (const Eigen::Vector3f& v : s.serial_scratch.skin.vertices)
+  for (const Eigen::Vector3f& v : serial_scratch.skin.vertices)
     lowest = std::min(lowest, up.dot(v.cast<double>()));
-  const Eigen::Vector3d root = s.serial_scratch.skin.world_from_joint[0].translation();
+  const Eigen::Vector3d root = serial_scratch.skin.world_from_joint[0].translation();
   const Eigen::Vector3d horizontal_shift =
       (centre_point - up.dot(centre_point) * up) - (root - up.dot(root) * up);
   const Eigen::Vector3d shift = horizontal_shift - lowest * up;
-  for (int k = 0; k < 3; ++k) state[translation[k]] += shift[k];
+  for (int k = 0; k < 3; ++k) state[(*translation)[k]] += shift[k];
+  return state;
+}
 
-  // Heading: world_from_root' = H(theta) world_from_root about the root's origin, i.e.
-  // R(q') = rest^T H(theta) rest R(q).
-  const Eigen::Matrix3d rest = skeleton.joint(0).parent_from_joint_rest;
+Eigen::VectorXd AnnealedParticleFilter::Impl::TurnRoot(const Eigen::VectorXd& state,
+                                                       const Eigen::Matrix3d& turn) const {
+  const RotationGroup* root_rotation = RootRotation();
+  const Eigen::Matrix3d& rest = model.skeleton().joint(0).parent_from_joint_rest;
   const Eigen::Vector3d q0(state[root_rotation->dof[0]], state[root_rotation->dof[1]],
                            state[root_rotation->dof[2]]);
-  const Eigen::Matrix3d r0 = RotationFromEuler(q0, root_rotation->order);
+  const Eigen::Vector3d q = EulerFromRotation(
+      rest.transpose() * turn * rest * RotationFromEuler(q0, root_rotation->order),
+      root_rotation->order);
+  Eigen::VectorXd turned = state;
+  for (int k = 0; k < 3; ++k)
+    turned[root_rotation->dof[k]] = Constrain(info[root_rotation->dof[k]], q[k]);
+  return turned;
+}
+
+Eigen::VectorXd AnnealedParticleFilter::InitialiseStanding(const FrameObservations& first_frame,
+                                                           const Eigen::Vector3d& world_up) {
+  Impl& s = *impl_;
+  MARKERLESS_REQUIRE(world_up.allFinite() && world_up.norm() > 1e-12,
+                     "world_up ({}, {}, {}) is not a direction", world_up.x(), world_up.y(),
+                     world_up.z());
+  const Eigen::Vector3d up = world_up.normalized();
+  std::array<int, 3> translation;
+  const Eigen::VectorXd state = s.PlacedStandingState(first_frame, up, &translation);
+
+  // Heading: world_from_root' = H(theta) world_from_root about the root's origin.
   double best_energy = kInf;
   Eigen::VectorXd best = state;
   for (int h = 0; h < kHeadings; ++h) {
     const double theta = 2.0 * kPi * h / kHeadings;
-    const Eigen::Matrix3d heading = Eigen::AngleAxisd(theta, up).toRotationMatrix();
-    const Eigen::Vector3d q = EulerFromRotation(rest.transpose() * heading * rest * r0,
-                                                root_rotation->order);
-    Eigen::VectorXd candidate = state;
-    for (int k = 0; k < 3; ++k)
-      candidate[root_rotation->dof[k]] = Constrain(s.info[root_rotation->dof[k]], q[k]);
+    const Eigen::VectorXd candidate =
+        s.TurnRoot(state, Eigen::AngleAxisd(theta, up).toRotationMatrix());
     const double e = s.EnergyOfState(first_frame, candidate, nullptr);
     if (e < best_energy) {
       best_energy = e;
@@ -1117,6 +1274,243 @@ Eigen::VectorXd AnnealedParticleFilter::InitialiseStanding(const FrameObservatio
   }
   Initialise(best);
   return best;
+}
+
+bool AutoStartOptions::Check(std::string* why) const {
+  const auto fail = [&](const std::string& reason) {
+    if (why) *why = reason;
+    return false;
+  };
+  if (headings < 1 || headings > 72) return fail(fmt::format("headings {} outside [1, 72]", headings));
+  if (candidates < 0 || candidates > kMaxSearchCandidates)
+    return fail(fmt::format("candidates {} outside [0, {}]", candidates, kMaxSearchCandidates));
+  if (refine_layers < 1 || refine_layers > 12)
+    return fail(fmt::format("refine layers {} outside [1, 12]", refine_layers));
+  if (limb_rounds < 0 || limb_rounds > 8)
+    return fail(fmt::format("limb rounds {} outside [0, 8]", limb_rounds));
+  if (anneal_passes < 0 || anneal_passes > 8)
+    return fail(fmt::format("anneal passes {} outside [0, 8]", anneal_passes));
+  if (!(std::isfinite(anneal_scale) && anneal_scale > 0))
+    return fail(fmt::format("anneal scale {} is not positive", anneal_scale));
+  if (!(max_lean >= 0 && max_lean <= kPi)) return fail(fmt::format("max lean {} outside [0, pi]", max_lean));
+  if (!(std::isfinite(max_drop) && max_drop >= 0))
+    return fail(fmt::format("max drop {} is negative", max_drop));
+  if (!(std::isfinite(twist_weight) && twist_weight >= 0))
+    return fail(fmt::format("twist weight {} is negative", twist_weight));
+  if (!(std::isfinite(fold_weight) && fold_weight >= 0))
+    return fail(fmt::format("fold weight {} is negative", fold_weight));
+  if (!(std::isfinite(torso_weight) && torso_weight >= 0) ||
+      !(std::isfinite(torso_full_weight) && torso_full_weight >= 0) ||
+      torso_weight + torso_full_weight <= 0)
+    return fail(fmt::format("torso weights {} and {}: non-negative, not both 0", torso_weight,
+                            torso_full_weight));
+  if (!(std::isfinite(unexplained_weight) && unexplained_weight >= 0))
+    return fail(fmt::format("unexplained weight {} is negative", unexplained_weight));
+  return true;
+}
+
+AutoStartReport AnnealedParticleFilter::InitialiseAuto(const FrameObservations& first_frame,
+                                                      const Eigen::Vector3d& world_up,
+                                                      const AutoStartOptions& auto_options) {
+  Impl& s = *impl_;
+  const Timer timer;
+  std::string why;
+  if (!auto_options.Check(&why)) MARKERLESS_THROW(InvalidInputError, "AutoStartOptions: {}", why);
+  MARKERLESS_REQUIRE(world_up.allFinite() && world_up.norm() > 1e-12,
+                     "world_up ({}, {}, {}) is not a direction", world_up.x(), world_up.y(),
+                     world_up.z());
+  const Eigen::Vector3d up = world_up.normalized();
+  std::array<int, 3> translation;
+  const Eigen::VectorXd placed = s.PlacedStandingState(first_frame, up, &translation);
+  // The pose library (start_poses.h) fitted from the placed base pose; just that pose on a
+  // skeleton without the evaluation joints.
+  std::vector<Eigen::VectorXd> poses;
+  try {
+    for (const StartPose& pose : MakeStartPoses(s.model.skeleton(), s.layout, placed)) {
+      poses.push_back(pose.state);
+      spdlog::debug("first pose search: pose '{}' fitted {:.1f} mm from its targets", pose.name,
+                    pose.fit_error_m * 1e3);
+    }
+  } catch (const InvalidInputError& error) {
+    spdlog::warn("first pose search without its pose library: {}", error.what());
+    poses = {placed};
+  }
+  // Per limb (TrackedPart 1..4): configurations covering its reach, and the library's poses.
+  std::array<std::vector<Eigen::VectorXd>, kNumTrackedParts> limb_library;
+  if (poses.size() > 1) {
+    s.pool.ForRange(4, 1, [&](int begin, int end) {
+      for (int limb = begin; limb < end; ++limb)
+        limb_library[limb + 1] = MakeLimbConfigurations(s.model.skeleton(), s.layout, placed, limb);
+    });
+    for (int part = 1; part < kNumTrackedParts; ++part)
+      limb_library[part].insert(limb_library[part].end(), poses.begin(), poses.end());
+    spdlog::debug("first pose search: pose library of {} + 4 x {} limb configurations in {:.2f} s",
+                  poses.size(), limb_library[1].size() - poses.size(), timer.ElapsedSeconds());
+  }
+  const int n = s.options.particles, dofs = s.layout.Size();
+  const int k = auto_options.candidates > 0 ? auto_options.candidates
+                                            : std::min(2 * n, kMaxSearchCandidates);
+  // Two horizontal directions (any orthonormal pair perpendicular to up).
+  const Eigen::Vector3d east = up.unitOrthogonal(), north = up.cross(east);
+  const auto torso_joint = [&](int d) {
+    return s.partition.dof_part[d] == static_cast<int>(TrackedPart::kTorso) &&
+           s.layout.dofs[d].joint != 0;
+  };
+  Eigen::VectorXd torso_stddev = Eigen::VectorXd::Zero(dofs);
+  for (int d = 0; d < dofs; ++d) {
+    if (s.layout.dofs[d].joint == 0)
+      torso_stddev[d] = s.info[d].rotation ? 0.15 : 0.04;
+    else if (torso_joint(d))
+      torso_stddev[d] = 0.15;
+  }
+
+  // Twist prior: the silhouettes barely tell a pelvis turned by 40 degrees with the thighs and
+  // spine twisted back from a pelvis facing the right way, so among such explanations the search
+  // prefers the untwisted one.
+  s.prior_centre = placed;
+  s.prior_weight = auto_options.twist_weight * s.TwistDofs();
+  s.fold_weight = auto_options.fold_weight * s.KneeDofs();
+  s.prior_active = auto_options.twist_weight > 0 || auto_options.fold_weight > 0;
+  for (int d = 0; d < dofs; ++d)
+    if (s.prior_weight[d] > 0) spdlog::debug("first pose search: twist prior on {}", s.layout.dofs[d].name);
+  s.unexplained_weight = auto_options.unexplained_weight;
+  struct PriorOff {
+    Impl& s;
+    ~PriorOff() {
+      s.prior_active = false;
+      s.unexplained_weight = 0.0;
+      s.torso_weight = 0.0;
+      s.full_weight = 1.0;
+    }
+  } prior_off{s};
+
+  AutoStartReport report;
+  report.energy = kInf;
+  report.sector_energy.assign(auto_options.headings, kInf);
+  // Internal frame ids of the search's random streams: -1000 - 64 sector - step.
+  const auto stream_frame = [](int sector, int step) { return -1000 - 64 * sector - step; };
+  const double width = 2.0 * kPi / auto_options.headings;
+  for (int sector = 0; sector < auto_options.headings; ++sector) {
+    // Torso: heading, lean, pelvis height, spine (see AutoStartOptions).
+    s.torso_weight = auto_options.torso_weight;
+    s.full_weight = auto_options.torso_full_weight;
+    Impl::SearchResult best = s.Search(
+        first_frame, stream_frame(sector, 0), 0, k, auto_options.refine_layers, torso_stddev,
+        [&](int i, RandomStream& random, Eigen::Ref<Eigen::RowVectorXd> row) {
+          const Eigen::VectorXd& pose = poses[i % poses.size()];
+          const double theta = width * (sector + (i == 0 ? 0.5 : random.Uniform()));
+          const bool leaning = random.Uniform() < 0.5;
+          const double phi = random.Uniform(0.0, 2.0 * kPi);
+          const double lean = leaning ? random.Uniform(0.0, auto_options.max_lean)
+                                      : 0.1 * random.Normal();
+          const Eigen::Vector3d lean_axis = std::cos(phi) * east + std::sin(phi) * north;
+          const Eigen::Matrix3d turn = Eigen::AngleAxisd(i == 0 ? 0.0 : lean, lean_axis) *
+                                       Eigen::AngleAxisd(theta, up).toRotationMatrix();
+          Eigen::VectorXd x = s.TurnRoot(pose, turn);
+          if (i != 0) {
+            Eigen::Vector3d move = 0.05 * random.Normal() * east + 0.05 * random.Normal() * north;
+            if (random.Uniform() < 0.5) move -= random.Uniform(0.0, auto_options.max_drop) * up;
+            for (int a = 0; a < 3; ++a)
+              x[translation[a]] = Constrain(s.info[translation[a]], x[translation[a]] + move[a]);
+            const bool uniform = random.Uniform() < 1.0 / 3.0;
+            for (int d = 0; d < dofs; ++d) {
+              if (!torso_joint(d)) continue;
+              const DofInfo& dof = s.info[d];
+              if (uniform && std::isfinite(dof.low) && std::isfinite(dof.high))
+                x[d] = random.Uniform(dof.low, dof.high);
+              else
+                x[d] = Constrain(dof, x[d] + 0.2 * random.Normal());
+            }
+          }
+          row = x.transpose();
+        });
+    s.torso_weight = 0.0;
+    s.full_weight = 1.0;
+    best.energy = s.EnergyOfState(first_frame, best.state, nullptr);
+    report.evaluations += best.evaluations + 1;
+    const double torso_energy = best.energy;
+    // Limbs, in turn, limb_rounds times.
+    for (int round = 0; round < auto_options.limb_rounds; ++round) {
+      if (round > 0) {  // the torso again, around its estimate, with the limbs now placed
+        const Eigen::VectorXd centre = best.state;
+        const Impl::SearchResult torso = s.Search(
+            first_frame, stream_frame(sector, 8 + round), 0, k, auto_options.refine_layers,
+            torso_stddev, [&](int i, RandomStream& random, Eigen::Ref<Eigen::RowVectorXd> row) {
+              row = centre.transpose();
+              if (i == 0) return;
+              for (int d = 0; d < dofs; ++d)
+                if (torso_stddev[d] > 0)
+                  row[d] = Constrain(s.info[d], centre[d] + 2.0 * torso_stddev[d] * random.Normal());
+            });
+        report.evaluations += torso.evaluations;
+        if (torso.energy < best.energy) best = torso;
+      }
+      // Both legs, then both arms, from the whole-body library poses: a left/right swap of a
+      // pair (legs crossed in a stride) is out of reach of one limb's search at a time.
+      constexpr std::array<std::pair<TrackedPart, TrackedPart>, 2> kPairs = {
+          std::pair{TrackedPart::kLeftLeg, TrackedPart::kRightLeg},
+          std::pair{TrackedPart::kLeftArm, TrackedPart::kRightArm}};
+      for (int pair = 0; pair < 2; ++pair) {
+        const int a = static_cast<int>(kPairs[pair].first), b = static_cast<int>(kPairs[pair].second);
+        if (poses.size() < 2 || !s.partition.found[a] || !s.partition.found[b]) continue;
+        std::vector<Eigen::VectorXd> pair_library = {
+            SwapLimbPair(s.model.skeleton(), s.layout, best.state, pair == 0 ? 0 : 1)};
+        pair_library.insert(pair_library.end(), poses.begin(), poses.end());
+        const Impl::SearchResult both =
+            s.SearchParts(first_frame, stream_frame(sector, 1 + round), kPairAttempt + pair,
+                          (1u << a) | (1u << b), best.state, k, auto_options.refine_layers,
+                          &pair_library);
+        report.evaluations += both.evaluations;
+        if (both.energy < best.energy) best = both;
+      }
+      for (int part = 1; part < kNumTrackedParts; ++part) {
+        if (!s.partition.found[part]) continue;
+        const Impl::SearchResult limb =
+            s.SearchLimb(first_frame, stream_frame(sector, 1 + round), part, best.state,
+                         static_cast<int>(limb_library[part].size()) + k,
+                         auto_options.refine_layers,
+                         limb_library[part].empty() ? nullptr : &limb_library[part]);
+        report.evaluations += limb.evaluations;
+        if (limb.energy < best.energy) best = limb;
+      }
+    }
+    const double limb_energy = best.energy;
+    // Every DOF: annealing passes with a wider P_0, then the pattern search.
+    for (int pass = 0; pass < auto_options.anneal_passes; ++pass) {
+      Initialise(best.state);
+      s.frame_stddev = auto_options.anneal_scale * s.options.initial_stddev;
+      FrameEstimate annealed;
+      s.Anneal(first_frame, stream_frame(sector, 32 + pass), nullptr, &annealed);
+      report.evaluations += annealed.evaluations;
+      if (annealed.energy < best.energy) {
+        best.state = annealed.state;
+        best.energy = annealed.energy;
+      }
+      if (annealed.best_energy < best.energy) {
+        best.state = annealed.best_state;
+        best.energy = annealed.best_energy;
+      }
+    }
+    const Impl::SearchResult refined = s.PatternSearch(first_frame, best.state, best.energy);
+    report.evaluations += refined.evaluations;
+    if (refined.energy < best.energy) best = Impl::SearchResult{refined.state, refined.energy, 0};
+    spdlog::debug("first pose search, heading sector {}: energy {:.4f} after the torso, {:.4f} "
+                  "after the limbs, {:.4f} at the end",
+                  sector, torso_energy, limb_energy, best.energy);
+    report.sector_energy[sector] = best.energy;
+    if (best.energy < report.energy) {
+      report.energy = best.energy;
+      report.state = best.state;
+      report.sector = sector;
+    }
+  }
+  s.prior_active = false;
+  s.unexplained_weight = 0.0;
+  Initialise(report.state);
+  report.energy = s.EnergyOfState(first_frame, report.state, nullptr);
+  ++report.evaluations;
+  report.seconds = timer.ElapsedSeconds();
+  return report;
 }
 
 }  // namespace markerless

@@ -224,6 +224,75 @@ struct FrameEstimate {
   int recovery_evaluations = 0;  // of `evaluations`, those spent by recovery searches
 };
 
+// Automatic first pose from the silhouettes alone (AnnealedParticleFilter::InitialiseAuto): any
+// pose, any heading, nothing from a ground truth. The person's position comes from the
+// silhouette centroids (as InitialiseStanding). A pose library (start_poses.h: standing, strides,
+// arms out / up / in a guard, reaching, crouching, kicking, a wide stance, written as limb
+// directions in the body frame and fitted to the skeleton) and, per limb, ~650 configurations
+// covering its reach (26 upper x ~25 lower segment directions) are built once. Then, for each of
+// `headings` heading sectors (360/H degrees wide), a coarse-to-fine search:
+//   torso     K candidates: a library pose turned to a heading uniform in the sector; half of
+//             them upright (tilt N(0, 0.1 rad)), half leaning by U(0, max_lean) about a random
+//             horizontal axis (a bend, a crouch); pelvis lowered by U(0, max_drop) for half;
+//             horizontal position N(0, 5 cm); the other torso joints (spine, neck) uniform within
+//             their limits for a third, N(pose, 0.2 rad) otherwise. Then refine_layers annealing
+//             layers over the torso DOFs. Scored by torso_full_weight E + torso_weight T, T = the
+//             share of the torso's own pixels on background (mean over views): with the limbs
+//             still wrong, E alone hardly tells the torso's heading;
+//   limbs     limb_rounds rounds: (from the second on) the torso again, N(estimate, 0.3 rad /
+//             8 cm); both legs, then both arms, together: the pair swapped left for right
+//             (start_poses.h SwapLimbPair) and the library poses, K candidates in all; then each
+//             limb in turn: its configurations and the library poses exactly, then K draws
+//             around them (+ N(0, 0.1 rad)) and around the estimate (spread); each search ends
+//             with refine_layers layers over its DOFs and is kept when the score drops;
+//   anneal    anneal_passes annealing passes of the tracker's schedule over every DOF with
+//             anneal_scale x P_0, then the refinement's pattern search.
+// Every score of the search is E plus unexplained_weight x EnergyTerms::unexplained (a limb folded
+// or hidden behind the body explains nothing) plus two weak priors: twist_weight x the squared
+// twists about the bone of the hips and spine joints (the silhouettes barely tell a pelvis
+// turned by 40 degrees with the thighs and spine twisted back from an untwisted one), and
+// fold_weight x max(0, |knee| - 2.2 rad)^2 per knee (a shin folded onto the thigh hides it).
+// The sector with the lowest score wins; opposite sectors explain the silhouettes almost equally
+// (mirrored outlines), what tells them apart is what bends one way only (knees, elbows, feet), so
+// every sector is searched to the end. Deterministic for any thread count (streams of internal
+// frames below -1000). About 210,000 evaluations at the defaults (N 200): ~10 s on 2 cores
+// at the default tracking resolution.
+struct AutoStartOptions {
+  int headings = 8;            // heading sectors (1..72)
+  int candidates = 0;          // K per search (0: 2 N)
+  int refine_layers = 4;       // annealing layers after each draw (>= 1, <= 12)
+  int limb_rounds = 2;         // rounds of the four limb searches (>= 0, <= 8)
+  int anneal_passes = 2;       // full-state annealing passes (>= 0, <= 8)
+  double anneal_scale = 3.0;   // P_0 factor of those passes (> 0)
+  double max_lean = 1.6;       // largest torso lean drawn [rad], in [0, pi]
+  double max_drop = 0.5;       // largest pelvis drop below standing height drawn [m], >= 0
+  // Twist prior of the search (not of tracking): w sum (twist_d - rest_d)^2 [energy per rad^2]
+  // added to E over the twists about the bone of the hips and the spine joints.
+  double twist_weight = 0.02;
+  // Knee-fold prior of the search: fold_weight max(0, |knee - rest| - 2.2 rad)^2 per knee hinge
+  // (a shin folded onto the thigh hides it, which the silhouettes can prefer to a shin in a
+  // slightly wrong place: without it, 4 of the 9 CMU walk start frames folded a knee).
+  double fold_weight = 0.5;
+  // The torso stage's score: torso_full_weight E + torso_weight T, T = the share of the torso's
+  // pixels on background, mean over views (limbs not yet placed do not mask the torso's fit).
+  double torso_weight = 1.0;
+  double torso_full_weight = 0.2;
+  // Weight of the unexplained foreground share (EnergyTerms::unexplained) added to E during the
+  // search (a limb folded or hidden behind the body leaves its foreground unexplained).
+  double unexplained_weight = 0.5;
+  bool Check(std::string* why = nullptr) const;
+};
+
+// What InitialiseAuto found.
+struct AutoStartReport {
+  Eigen::VectorXd state;
+  double energy = 0;                  // E(state)
+  int sector = 0;                     // winning heading sector
+  std::vector<double> sector_energy;  // best search score per sector (E + the search's terms)
+  int evaluations = 0;
+  double seconds = 0;
+};
+
 class AnnealedParticleFilter {
  public:
   // body.layout is the state; keeps a copy of what it needs from `body`. InvalidInputError for bad
@@ -255,6 +324,12 @@ class AnnealedParticleFilter {
   // without the 3 root translations, or a zero world_up.
   Eigen::VectorXd InitialiseStanding(const FrameObservations& first_frame,
                                      const Eigen::Vector3d& world_up);
+  // Automatic first pose (AutoStartOptions): searched from the silhouettes of first_frame and
+  // Initialise'd. InvalidInputError as InitialiseStanding (fewer than 2 usable views, parallel
+  // rays, a zero world_up) and for bad options.
+  AutoStartReport InitialiseAuto(const FrameObservations& first_frame,
+                                 const Eigen::Vector3d& world_up,
+                                 const AutoStartOptions& options = {});
   // One frame: temporal model, M annealing layers, estimate. Deterministic for any thread count
   // (given the same sequence of calls). Unusable views are skipped with a logged warning;
   // InvalidInputError when none is usable or before Initialise.

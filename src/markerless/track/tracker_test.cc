@@ -555,6 +555,65 @@ TEST(AnnealedParticleFilter, InitialiseStandingFindsPositionAndHeading) {
   EXPECT_THROW(filter.InitialiseStanding(obs, Eigen::Vector3d::Zero()), InvalidInputError);
 }
 
+// The automatic first pose: a walking frame (mid-stride, arms swinging) turned to a heading of
+// 200 degrees, found from the 4 silhouettes alone. The same search is deterministic for 1 and 2
+// threads. Heading: the angle between the true and found pelvis frames' forward directions.
+TEST(AnnealedParticleFilter, InitialiseAutoFindsAWalkingPoseAtAnyHeading) {
+  Scene& scene = SharedScene();
+  const Skeleton& skeleton = scene.body.skeleton;
+  const Motion motion = Walk(0.6);
+  Eigen::VectorXd truth = motion.Frame(20);
+  const Eigen::Matrix3d r0 = RotationFromEuler(
+      Eigen::Vector3d(truth[5], truth[4], truth[3]), skeleton.joint(0).rotation_order);
+  const Eigen::Vector3d q = EulerFromRotation(AxisRotation(Axis::kY, 200.0 * kPi / 180.0) * r0,
+                                              skeleton.joint(0).rotation_order);
+  truth[3] = q[2];
+  truth[4] = q[1];
+  truth[5] = q[0];
+  const FrameObservations obs = scene.Observe(truth);
+  AutoStartOptions start;  // smaller than the defaults, to keep the test short
+  start.headings = 6;
+  start.limb_rounds = 1;
+  start.anneal_passes = 1;
+  AnnealingOptions options = SmallOptions();
+  options.particles = 60;
+  AnnealedParticleFilter filter(scene.body, options);
+  const AutoStartReport report = filter.InitialiseAuto(obs, Eigen::Vector3d::UnitY(), start);
+  const double error = scene.Error(report.state, truth);
+  const auto forward = [&](const std::array<Eigen::Vector3d, kNumEvalJoints>& p) {
+    const Eigen::Vector3d left = p[static_cast<int>(EvalJoint::kLeftHip)] -
+                                 p[static_cast<int>(EvalJoint::kRightHip)];
+    return Eigen::Vector3d(left.z(), 0.0, -left.x()).normalized();  // left x up, horizontal
+  };
+  const double heading_deg =
+      std::acos(std::clamp(forward(scene.Joints(truth)).dot(forward(scene.Joints(
+                               scene.body.layout.FrameFromState(report.state)))),
+                           -1.0, 1.0)) * 180.0 / kPi;
+  std::printf("automatic first pose: %.1f mm, heading %.1f deg off, energy %.4f, %d evaluations\n",
+              1e3 * error, heading_deg, report.energy, report.evaluations);
+  EXPECT_LT(error, 0.060);
+  EXPECT_LT(heading_deg, 20.0);
+  EXPECT_EQ(static_cast<int>(report.sector_energy.size()), start.headings);
+  EXPECT_NEAR(report.energy, filter.Evaluate(obs, report.state), 1e-12);
+  // The filter starts there: the particles all sit at the found state.
+  for (int i = 0; i < options.particles; ++i)
+    EXPECT_EQ(Eigen::VectorXd(filter.particles().row(i).transpose()), report.state);
+  // Same bytes with one thread.
+  options.threads = 1;
+  AnnealedParticleFilter serial(scene.body, options);
+  EXPECT_EQ(serial.InitialiseAuto(obs, Eigen::Vector3d::UnitY(), start).state, report.state);
+  // Bad input: one usable view, zero up, bad options.
+  FrameObservations one = obs;
+  BitMask empty(160, 120);
+  for (int c = 1; c < 4; ++c)
+    PrepareViewObservation(scene.rig.cameras[c], empty, ObservationOptions{}, &one.views[c]);
+  EXPECT_THROW(filter.InitialiseAuto(one, Eigen::Vector3d::UnitY()), InvalidInputError);
+  EXPECT_THROW(filter.InitialiseAuto(obs, Eigen::Vector3d::Zero()), InvalidInputError);
+  AutoStartOptions bad;
+  bad.headings = 0;
+  EXPECT_THROW(filter.InitialiseAuto(obs, Eigen::Vector3d::UnitY(), bad), InvalidInputError);
+}
+
 TEST(AnnealedParticleFilter, RejectsBadOptionsAndStates) {
   Scene& scene = SharedScene();
   auto make = [&](auto change) {
