@@ -482,8 +482,6 @@ Capture::Capture(Capture&&) noexcept = default;
 Capture& Capture::operator=(Capture&&) noexcept = default;
 Capture::~Capture() = default;
 
-Capture Capture::Open(const fs::path& dir) { return Open(dir, CaptureOpenOptions{}); }
-
 Capture Capture::Open(const fs::path& dir, const CaptureOpenOptions& options) {
   std::error_code error;
   if (!fs::is_directory(dir, error))

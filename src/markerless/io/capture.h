@@ -124,8 +124,7 @@ struct CaptureOpenOptions {
 
 class Capture {
  public:
-  static Capture Open(const std::filesystem::path& dir);
-  static Capture Open(const std::filesystem::path& dir, const CaptureOpenOptions& options);
+  static Capture Open(const std::filesystem::path& dir, const CaptureOpenOptions& options = {});
 
   Capture(Capture&&) noexcept;
   Capture& operator=(Capture&&) noexcept;

@@ -67,7 +67,11 @@ Json OptionsJson(const TrackingPipelineOptions& options, const AnnealedParticleF
     json["auto_start"] = {{"headings", start.headings},       {"candidates", start.candidates},
                           {"refine_layers", start.refine_layers}, {"limb_rounds", start.limb_rounds},
                           {"anneal_passes", start.anneal_passes}, {"anneal_scale", start.anneal_scale},
-                          {"max_lean", start.max_lean},         {"max_drop", start.max_drop}};
+                          {"max_lean", start.max_lean},         {"max_drop", start.max_drop},
+                          {"twist_weight", start.twist_weight}, {"fold_weight", start.fold_weight},
+                          {"torso_weight", start.torso_weight},
+                          {"torso_full_weight", start.torso_full_weight},
+                          {"unexplained_weight", start.unexplained_weight}};
   }
   if (!options.corrupt.empty()) json["corrupt"] = options.corrupt;
   json["layout_ankles"] = options.layout.ankles;
@@ -215,10 +219,8 @@ TrackingPipelineSummary RunTrackingPipeline(
   result.masks = masks.kind();
   result.first_frame = first_frame;
   const BodyModel body = LoadTrackingBody(options, capture, &result.body);
-  // --no-ground-truth: the capture is opened as if it had no ground truth (nothing under
-  // ground_truth/ is checked or read).
-  const std::optional<GroundTruthJoints> truth =
-      options.no_ground_truth ? std::nullopt : capture.ReadGroundTruthJoints();
+  // nullopt with --no-ground-truth too: the capture was opened as if it had no ground truth.
+  const std::optional<GroundTruthJoints> truth = capture.ReadGroundTruthJoints();
   std::optional<EvalJointSet> eval_set;
   try {
     eval_set = MakeEvalJointSet(body.skeleton);

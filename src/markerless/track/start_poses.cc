@@ -106,6 +106,19 @@ BodyFrame MakeBodyFrame(const Skeleton& skeleton, const DofLayout& layout,
   return frame;
 }
 
+// Sets free[d] for the limb's DOFs: those of the joints from the end joint's parent up to the
+// base joint (e.g. elbow and shoulder; a clavicle above the shoulder stays).
+void FreeLimbDofs(const Skeleton& skeleton, const DofLayout& layout, const EvalJointSet& eval_set,
+                  const Limb& limb, std::vector<char>* free) {
+  const int base_joint = eval_set.joint[static_cast<int>(limb.base)];
+  const int end_joint = eval_set.joint[static_cast<int>(limb.end)];
+  for (int j = skeleton.joint(end_joint).parent; j >= 0; j = skeleton.joint(j).parent) {
+    for (int d = 0; d < layout.Size(); ++d)
+      if (layout.dofs[d].joint == j) (*free)[d] = 1;
+    if (j == base_joint) break;
+  }
+}
+
 // Targets with limb k's middle and end joints moved along directions a, b (unit, world).
 void PlaceLimb(const BodyFrame& frame, int k, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                std::array<Eigen::Vector3d, kNumEvalJoints>* target) {
@@ -131,17 +144,10 @@ std::vector<Eigen::VectorXd> MakeLimbConfigurations(const Skeleton& skeleton,
       for (int u = -1; u <= 1; ++u)
         if (f != 0 || l != 0 || u != 0) directions.push_back(frame.Direction(Weights(f, l, u)));
   const double min_cos = std::cos(150.0 * std::numbers::pi / 180.0);
-  // Only the limb's DOFs move: those of the joints from its base joint's down to its end joint's
-  // parent (e.g. shoulder and elbow; a clavicle above the shoulder stays).
+  // Only the limb's DOFs move.
   StateFitOptions fit{.max_iterations = 20};
   fit.free_dofs.assign(layout.Size(), 0);
-  const int base_joint = frame.eval_set.joint[static_cast<int>(kLimbs[limb].base)];
-  const int end_joint = frame.eval_set.joint[static_cast<int>(kLimbs[limb].end)];
-  for (int j = skeleton.joint(end_joint).parent; j >= 0; j = skeleton.joint(j).parent) {
-    for (int d = 0; d < layout.Size(); ++d)
-      if (layout.dofs[d].joint == j) fit.free_dofs[d] = 1;
-    if (j == base_joint) break;
-  }
+  FreeLimbDofs(skeleton, layout, frame.eval_set, kLimbs[limb], &fit.free_dofs);
   std::vector<Eigen::VectorXd> states;
   for (const Eigen::Vector3d& a : directions)
     for (const Eigen::Vector3d& b : directions) {
@@ -171,15 +177,8 @@ Eigen::VectorXd SwapLimbPair(const Skeleton& skeleton, const DofLayout& layout,
   }
   StateFitOptions fit{.max_iterations = 30};
   fit.free_dofs.assign(layout.Size(), 0);
-  for (const Limb& limb : {left, right}) {
-    const int base_joint = frame.eval_set.joint[static_cast<int>(limb.base)];
-    const int end_joint = frame.eval_set.joint[static_cast<int>(limb.end)];
-    for (int j = skeleton.joint(end_joint).parent; j >= 0; j = skeleton.joint(j).parent) {
-      for (int d = 0; d < layout.Size(); ++d)
-        if (layout.dofs[d].joint == j) fit.free_dofs[d] = 1;
-      if (j == base_joint) break;
-    }
-  }
+  for (const Limb& limb : {left, right})
+    FreeLimbDofs(skeleton, layout, frame.eval_set, limb, &fit.free_dofs);
   return FitStateToPositions(skeleton, layout, frame.eval_set, target, state, fit);
 }
 

@@ -84,6 +84,14 @@ bool IsCircularRotation(const StateDof& dof, bool rotation) {
   return rotation && (dof.limits.upper - dof.limits.lower >= 2.0 * kPi - 1e-9);
 }
 
+// world_up normalised; InvalidInputError for a zero or non-finite vector.
+Eigen::Vector3d UpDirection(const Eigen::Vector3d& world_up) {
+  MARKERLESS_REQUIRE(world_up.allFinite() && world_up.norm() > 1e-12,
+                     "world_up ({}, {}, {}) is not a direction", world_up.x(), world_up.y(),
+                     world_up.z());
+  return world_up.normalized();
+}
+
 double Constrain(const DofInfo& info, double value) {
   return info.kind == DofKind::kCircular ? WrapAngle(value)
                                          : ReflectIntoLimits(value, info.low, info.high);
@@ -633,13 +641,10 @@ void AnnealedParticleFilter::Impl::EvaluateRows(const FrameObservations& obs,
     ThreadScratch& local = scratch.Local();
     for (int i = begin; i < end; ++i) {
       layout.FrameFromState(set.row(i).transpose(), &local.frame);
-      if (unexplained_weight > 0) {
-        EnergyTerms terms;
-        (*out)[i] = energy.Evaluate(obs, local.frame, &local.energy, &terms) +
-                    unexplained_weight * terms.unexplained + Prior(set.row(i));
-      } else {
-        (*out)[i] = energy.Evaluate(obs, local.frame, &local.energy) + Prior(set.row(i));
-      }
+      EnergyTerms terms;  // unexplained stays 0 unless asked for
+      (*out)[i] = energy.Evaluate(obs, local.frame, &local.energy,
+                                  unexplained_weight > 0 ? &terms : nullptr) +
+                  unexplained_weight * terms.unexplained + Prior(set.row(i));
       if (torso_weight > 0) (*out)[i] = full_weight * (*out)[i] + torso_weight * TorsoOff(obs, &local);
     }
   });
@@ -744,10 +749,7 @@ AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::SearchP
 AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::SearchHeading(
     const FrameObservations& obs, int frame, const Eigen::VectorXd& base) {
   SearchResult none;
-  const RotationGroup* root_rotation = nullptr;
-  for (const RotationGroup& group : groups)
-    if (group.joint == 0) root_rotation = &group;
-  if (!root_rotation || root_joint_child < 0) return none;
+  if (!RootRotation() || root_joint_child < 0) return none;
   const Skeleton& skeleton = model.skeleton();
   const int dofs = layout.Size();
   // Spine axis in the world at the estimate: root -> the spine/neck joint.
@@ -758,23 +760,13 @@ AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::SearchH
       world_from_joint[root_joint_child].translation() - world_from_joint[0].translation();
   if (axis_vector.norm() < 1e-6) return none;
   const Eigen::Vector3d axis = axis_vector.normalized();
-  // world_from_root' = H world_from_root about the root's origin: R(q') = rest^T H rest R(q).
-  const Eigen::Matrix3d rest = skeleton.joint(0).parent_from_joint_rest;
-  const Eigen::Vector3d q0(base[root_rotation->dof[0]], base[root_rotation->dof[1]],
-                           base[root_rotation->dof[2]]);
-  const Eigen::Matrix3d r0 = RotationFromEuler(q0, root_rotation->order);
+  // world_from_root' = H world_from_root about the root's origin (TurnRoot).
   constexpr int kHypotheses = 6;
   std::array<Eigen::VectorXd, kHypotheses> hypotheses;
   const std::array<double, kHypotheses> angles = {kPi,         0.5 * kPi,   -0.5 * kPi,
                                                   0.25 * kPi, -0.25 * kPi, 0.0};
-  for (int h = 0; h < kHypotheses; ++h) {
-    const Eigen::Matrix3d turn = Eigen::AngleAxisd(angles[h], axis).toRotationMatrix();
-    const Eigen::Vector3d q = EulerFromRotation(rest.transpose() * turn * rest * r0,
-                                                root_rotation->order);
-    hypotheses[h] = base;
-    for (int k = 0; k < 3; ++k)
-      hypotheses[h][root_rotation->dof[k]] = Constrain(info[root_rotation->dof[k]], q[k]);
-  }
+  for (int h = 0; h < kHypotheses; ++h)
+    hypotheses[h] = TurnRoot(base, Eigen::AngleAxisd(angles[h], axis).toRotationMatrix());
   Eigen::VectorXd refine(dofs);
   for (int d = 0; d < dofs; ++d) refine[d] = 2.0 * options.initial_stddev[d];
   const int k = options.recovery.candidates > 0 ? options.recovery.candidates
@@ -1242,10 +1234,7 @@ Eigen::VectorXd AnnealedParticleFilter::Impl::TurnRoot(const Eigen::VectorXd& st
 Eigen::VectorXd AnnealedParticleFilter::InitialiseStanding(const FrameObservations& first_frame,
                                                            const Eigen::Vector3d& world_up) {
   Impl& s = *impl_;
-  MARKERLESS_REQUIRE(world_up.allFinite() && world_up.norm() > 1e-12,
-                     "world_up ({}, {}, {}) is not a direction", world_up.x(), world_up.y(),
-                     world_up.z());
-  const Eigen::Vector3d up = world_up.normalized();
+  const Eigen::Vector3d up = UpDirection(world_up);
   std::array<int, 3> translation;
   const Eigen::VectorXd state = s.PlacedStandingState(first_frame, up, &translation);
 
@@ -1316,10 +1305,7 @@ AutoStartReport AnnealedParticleFilter::InitialiseAuto(const FrameObservations& 
   const Timer timer;
   std::string why;
   if (!auto_options.Check(&why)) MARKERLESS_THROW(InvalidInputError, "AutoStartOptions: {}", why);
-  MARKERLESS_REQUIRE(world_up.allFinite() && world_up.norm() > 1e-12,
-                     "world_up ({}, {}, {}) is not a direction", world_up.x(), world_up.y(),
-                     world_up.z());
-  const Eigen::Vector3d up = world_up.normalized();
+  const Eigen::Vector3d up = UpDirection(world_up);
   std::array<int, 3> translation;
   const Eigen::VectorXd placed = s.PlacedStandingState(first_frame, up, &translation);
   // The pose library (start_poses.h) fitted from the placed base pose; just that pose on a
@@ -1374,15 +1360,17 @@ AutoStartReport AnnealedParticleFilter::InitialiseAuto(const FrameObservations& 
   for (int d = 0; d < dofs; ++d)
     if (s.prior_weight[d] > 0) spdlog::debug("first pose search: twist prior on {}", s.layout.dofs[d].name);
   s.unexplained_weight = auto_options.unexplained_weight;
-  struct PriorOff {
+  // The search's terms off again: before the final energy, and on any exception.
+  struct SearchTermsOff {
     Impl& s;
-    ~PriorOff() {
+    void operator()() const {
       s.prior_active = false;
       s.unexplained_weight = 0.0;
       s.torso_weight = 0.0;
       s.full_weight = 1.0;
     }
-  } prior_off{s};
+    ~SearchTermsOff() { (*this)(); }
+  } search_terms_off{s};
 
   AutoStartReport report;
   report.energy = kInf;
@@ -1504,8 +1492,7 @@ AutoStartReport AnnealedParticleFilter::InitialiseAuto(const FrameObservations& 
       report.sector = sector;
     }
   }
-  s.prior_active = false;
-  s.unexplained_weight = 0.0;
+  search_terms_off();
   Initialise(report.state);
   report.energy = s.EnergyOfState(first_frame, report.state, nullptr);
   ++report.evaluations;
