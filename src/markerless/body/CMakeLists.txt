@@ -3,7 +3,7 @@ markerless_add_library(body
     skeleton_convert.cc
     joint_map.cc tracking_layout.cc
     skinning.cc body_builders.cc
-    skin_binding.cc
+    skin_binding.cc body_proportions.cc
   PUBLIC_LINK markerless_geometry Eigen3::Eigen)
 
 markerless_add_test(body kinematics_test SOURCES kinematics_test.cc LINK markerless_body)
@@ -15,6 +15,7 @@ markerless_add_test(body tracking_layout_test SOURCES tracking_layout_test.cc LI
 markerless_add_test(body tracking_layout_cmu_test SOURCES tracking_layout_cmu_test.cc LINK markerless_io)
 markerless_add_test(body skeleton_convert_test SOURCES skeleton_convert_test.cc LINK markerless_body)
 markerless_add_test(body builtin_motion_test SOURCES builtin_motion_test.cc LINK markerless_body)
+markerless_add_test(body body_proportions_test SOURCES body_proportions_test.cc LINK markerless_body)
 markerless_add_test(body skin_binding_test SOURCES skin_binding_test.cc LINK markerless_body)
 
 # Benchmarks may use io (for the MakeHuman bodies); the library itself never does.

@@ -144,6 +144,47 @@ std::string Evaluation::OneLine() const {
   return line;
 }
 
+std::string SegmentLength::Name() const {
+  return fmt::format("{}-{}", EvalJointName(from), EvalJointName(to));
+}
+
+std::vector<SegmentLength> CompareSegmentLengths(const GroundTruthJoints& truth,
+                                                 const GroundTruthJoints& estimate,
+                                                 std::string_view truth_name,
+                                                 std::string_view estimate_name) {
+  const std::array<int, kNumEvalJoints> t = FindEvalJoints(truth.joint_names, truth_name);
+  const std::array<int, kNumEvalJoints> e = FindEvalJoints(estimate.joint_names, estimate_name);
+  using J = EvalJoint;
+  constexpr std::array<std::pair<J, J>, 11> kSegments = {{
+      {J::kPelvis, J::kThorax},          {J::kLeftHip, J::kRightHip},
+      {J::kLeftShoulder, J::kRightShoulder}, {J::kLeftHip, J::kLeftKnee},
+      {J::kLeftKnee, J::kLeftAnkle},     {J::kRightHip, J::kRightKnee},
+      {J::kRightKnee, J::kRightAnkle},   {J::kLeftShoulder, J::kLeftElbow},
+      {J::kLeftElbow, J::kLeftWrist},    {J::kRightShoulder, J::kRightElbow},
+      {J::kRightElbow, J::kRightWrist}}};
+  const auto median_length = [](const GroundTruthJoints& joints, int a, int b) {
+    std::vector<double> lengths;
+    for (const std::vector<Eigen::Vector3d>& frame : joints.positions) {
+      if (a >= static_cast<int>(frame.size()) || b >= static_cast<int>(frame.size())) continue;
+      const double length = (frame[a] - frame[b]).norm();
+      if (std::isfinite(length)) lengths.push_back(length);
+    }
+    if (lengths.empty()) return std::numeric_limits<double>::quiet_NaN();
+    std::nth_element(lengths.begin(), lengths.begin() + lengths.size() / 2, lengths.end());
+    return lengths[lengths.size() / 2];
+  };
+  std::vector<SegmentLength> segments;
+  for (const auto& [a, b] : kSegments) {
+    SegmentLength segment;
+    segment.from = a;
+    segment.to = b;
+    segment.truth_m = median_length(truth, t[static_cast<int>(a)], t[static_cast<int>(b)]);
+    segment.estimate_m = median_length(estimate, e[static_cast<int>(a)], e[static_cast<int>(b)]);
+    segments.push_back(segment);
+  }
+  return segments;
+}
+
 std::string Evaluation::Table() const {
   const EvaluationSummary& s = summary;
   std::string table = fmt::format("{:<14} {:>10}\n", "joint", "error [mm]");
@@ -159,6 +200,13 @@ std::string Evaluation::Table() const {
   table += fmt::format("frames {} evaluated, {} excluded, {} over {:g} mm ({:.1f}%)\n", s.frames,
                        s.frames_excluded, s.frames_over_threshold, s.threshold_mm,
                        100.0 * s.fraction_over_threshold);
+  if (!segments.empty()) {
+    table += fmt::format("{:<14} {:>10} {:>10} {:>8}\n", "segment", "result mm", "truth mm", "error");
+    for (const SegmentLength& segment : segments)
+      table += fmt::format("{:<14} {:>10.0f} {:>10.0f} {:>7.1f}%\n", segment.Name(),
+                           segment.estimate_m * 1e3, segment.truth_m * 1e3,
+                           100.0 * segment.ErrorFraction());
+  }
   return table;
 }
 
@@ -314,6 +362,20 @@ void WriteEvaluationSummary(const std::filesystem::path& path, const Evaluation&
   for (const FrameEvaluation& f : evaluation.frames)
     if (!f.evaluated) excluded.push_back(Json{{"frame", f.frame}, {"reason", f.excluded_reason}});
   root["excluded"] = excluded;
+  Json segments = Json::array();
+  double max_segment_error = -1;
+  for (const SegmentLength& segment : evaluation.segments) {
+    const double error = segment.ErrorFraction();
+    segments.push_back(Json{{"segment", segment.Name()},
+                            {"result_mm", NumberOrNull(segment.estimate_m * 1e3)},
+                            {"truth_mm", NumberOrNull(segment.truth_m * 1e3)},
+                            {"error_mm", NumberOrNull((segment.estimate_m - segment.truth_m) * 1e3)},
+                            {"error_percent", NumberOrNull(100.0 * error)}});
+    if (std::isfinite(error)) max_segment_error = std::max(max_segment_error, std::abs(error));
+  }
+  root["segment_lengths"] = segments;
+  root["max_segment_error_percent"] =
+      max_segment_error >= 0 ? Json(100.0 * max_segment_error) : Json(nullptr);
   Json input_json = Json::object();
   for (const auto& [key, value] : inputs) input_json[key] = value;
   root["inputs"] = input_json;

@@ -86,9 +86,28 @@ struct EvaluationSummary {
   std::array<double, kNumEvalJoints> per_joint_mm{};  // mean of d_j per joint [mm]
 };
 
+// One of the 11 limb and torso segments between evaluation joints (pelvis-thorax, the hip and
+// shoulder widths, and each upper / lower leg and arm): its median length over the frames in
+// the estimate and in the truth [m] (a rigid skeleton keeps it constant). Their difference is
+// the bone-length error of a body whose proportions were estimated (fit-body), not tracking error.
+struct SegmentLength {
+  EvalJoint from = EvalJoint::kPelvis, to = EvalJoint::kThorax;
+  double estimate_m = 0, truth_m = 0;   // NaN where a side has no finite frame
+  std::string Name() const;             // e.g. "l_hip-l_knee"
+  double ErrorFraction() const { return (estimate_m - truth_m) / truth_m; }  // signed
+};
+
+// The segment lengths of an estimate against the truth (see SegmentLength). InvalidInputError as
+// FindEvalJoints.
+std::vector<SegmentLength> CompareSegmentLengths(const GroundTruthJoints& truth,
+                                                 const GroundTruthJoints& estimate,
+                                                 std::string_view truth_name = "ground truth",
+                                                 std::string_view estimate_name = "estimate");
+
 struct Evaluation {
   std::vector<FrameEvaluation> frames;  // one per estimate frame, in order
   EvaluationSummary summary;
+  std::vector<SegmentLength> segments;  // CompareSegmentLengths over the evaluated files
   // "mpjpe 42.1 mm (std 3.2), root-aligned 30.2 mm, orientation 4.1 deg, 0/50 frames > 100 mm"
   std::string OneLine() const;
   // A per-joint table (joint, mean mm) followed by the overall figures, for the terminal.
@@ -116,7 +135,9 @@ void SummariseEvaluation(Evaluation* evaluation, double threshold_mm);
 //    100 mm), "fraction_over_100mm", "threshold_mm", "frames_over_threshold",
 //    "fraction_over_threshold", "max_frame_error_mm",
 //    "max_error_frame", "first_frame", "last_frame", "per_joint_mm": {name: mm},
-//    "excluded": [{"frame", "reason"}], "inputs": {key: value, ...}}
+//    "excluded": [{"frame", "reason"}], "segment_lengths": [{"segment", "result_mm", "truth_mm",
+//    "error_mm", "error_percent"}], "max_segment_error_percent" (|error|, null without segments),
+//    "inputs": {key: value, ...}}
 // NaN / undefined values are written as null. `inputs` (e.g. capture, result paths) is copied
 // verbatim. Atomic.
 void WriteEvaluationSummary(const std::filesystem::path& path, const Evaluation& evaluation,

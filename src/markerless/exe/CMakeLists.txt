@@ -12,6 +12,7 @@ add_library(markerless_commands STATIC
   synth_command.cc
   segment_command.cc
   track_command.cc
+  fit_body_command.cc
   eval_command.cc
   overlay_command.cc
   experiment_command.cc)

@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include "markerless/body/tracking_layout.h"
+#include "markerless/pipeline/body_fit_pipeline.h"
 #include "markerless/track/tracker.h"
 
 namespace markerless {
@@ -91,6 +92,28 @@ void AddAutoStartFlags(CLI::App* app, AutoStartOptions* start) {
   app->add_option("--start-candidates", start->candidates,
                   "--init auto: candidates drawn per search (0: 2 N)")
       ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+}
+
+void AddBodyFitFlags(CLI::App* app, BodyFitSettings* settings) {
+  app->add_option("--skin", settings->skin,
+                  "Body fit: the template's skin, procedural | cylinders | "
+                  "makehuman[:proxy741|male1591|female1605] | a mesh or body file")
+      ->capture_default_str();
+  app->add_option("--fit-frames", settings->fit.frames, "Body fit: frames fitted on (spread over --fit-span)")
+      ->check(CLI::Range(1, 32))
+      ->capture_default_str();
+  app->add_option("--fit-span", settings->span_s,
+                  "Body fit: seconds from the first frame over which the fit frames are spread")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app->add_option("--fit-prior", settings->fit.prior_weight,
+                  "Body fit: weight of the prior keeping proportions near the template's")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app->add_option("--fit-sweeps", settings->fit.sweeps,
+                  "Body fit: sweeps over the proportions per step size")
+      ->check(CLI::Range(1, 8))
       ->capture_default_str();
 }
 

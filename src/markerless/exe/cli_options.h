@@ -63,6 +63,12 @@ void AddRobustnessFlags(CLI::App* app, AnnealingOptions* annealing);
 // --start-headings, --start-limb-rounds, --start-passes, --start-candidates (--init auto).
 void AddAutoStartFlags(CLI::App* app, AutoStartOptions* start);
 
+// The body-fit flags `fit-body` and `track --body auto` share (pipeline/body_fit_pipeline.h):
+// --skin SPEC, --fit-frames K, --fit-span S, --fit-sweeps K into *settings (the template
+// skeleton is --skeleton, added by each command).
+struct BodyFitSettings;
+void AddBodyFitFlags(CLI::App* app, BodyFitSettings* settings);
+
 // The tracking-layout flags of a body built for tracking (`body`, `track`, `experiment`):
 // --spine / --no-spine, --ankles, --wrists into *layout (its values on entry are the defaults).
 struct TrackingLayoutOptions;

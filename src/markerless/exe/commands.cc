@@ -12,6 +12,7 @@ const std::vector<Command>& Commands() {
       {"pose", "Write a body posed at frame k of a motion as OBJ and PNG", RunPose},
       {"synth", "Write a synthetic multi-view capture with ground truth from a motion", RunSynth},
       {"segment", "Segment a capture into foreground masks (static Gaussian mixture); --eval", RunSegment},
+      {"fit-body", "Estimate the subject's body (bone lengths, girth) from a capture's silhouettes", RunFitBody},
       {"track", "Track the body pose of a capture with the annealed particle filter", RunTrack},
       {"eval", "Evaluate a tracking result against ground-truth joints (summary, CSV, plots)", RunEval},
       {"overlay", "Draw a tracking result and the ground truth on the images (PNGs, videos, contact sheet)", RunOverlay},

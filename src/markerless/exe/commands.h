@@ -53,6 +53,7 @@ int RunConvert(int argc, char** argv);
 int RunSynth(int argc, char** argv);
 int RunSegment(int argc, char** argv);
 int RunTrack(int argc, char** argv);
+int RunFitBody(int argc, char** argv);
 int RunEval(int argc, char** argv);
 int RunOverlay(int argc, char** argv);
 int RunExperiment(int argc, char** argv);

@@ -76,10 +76,14 @@ TEST(MarkerlessBinary, BadInputsGetDocumentedExitCodesAndMessagesForPeople) {
   WriteText(dir / "noise.bvh", std::string("\x01\x02HIERARCHY\nROOT\n\xff\xfe", 19));
   WriteText(dir / "truncated.bvh", "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n");
   WriteText(dir / "not_a_folder", "a file\n");
+  WriteText(dir / "stick.bvh",
+            "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 3 Xposition Yposition Zposition\n"
+            "  End Site\n  {\n    OFFSET 0 10 0\n  }\n}\nMOTION\nFrames: 1\nFrame Time: 0.01\n0 0 0\n");
   fs::create_directories(dir / "empty_result");
   // An output that exists: without --overwrite it must survive untouched.
   fs::create_directories(dir / "existing");
   WriteText(dir / "existing" / "keep.txt", "keep me\n");
+  WriteText(dir / "existing.glb", "keep me\n");
   const std::string never = (dir / "never").string();
 
   const std::vector<BadInput> cases = {
@@ -92,8 +96,19 @@ TEST(MarkerlessBinary, BadInputsGetDocumentedExitCodesAndMessagesForPeople) {
       {{"track", capture.string(), "--no-ground-truth", "--init", "truth", "--skeleton",
         "humanoid", "--out", never},
        kExitInputError, {"--init truth", "--no-ground-truth"}},
-      {{"track", capture.string(), "--no-ground-truth", "--out", never}, kExitInputError,
-       {"--skeleton"}},
+      {{"track", capture.string(), "--no-ground-truth", "--body", "procedural", "--out", never},
+       kExitInputError, {"--skeleton", "--body auto"}},
+      {{"fit-body", capture.string(), "--out", (dir / "x.obj").string()}, kExitInputError,
+       {"x.obj", ".glb or .gltf"}},
+      {{"fit-body", capture.string(), "--masks", "truth", "--out", never + ".glb"}, kExitUsage,
+       {"--masks"}},
+      {{"fit-body", capture.string(), "--fit-frames", "0", "--out", never + ".glb"}, kExitUsage,
+       {"--fit-frames"}},
+      {{"fit-body", capture.string(), "--out", (dir / "existing.glb").string()}, kExitInputError,
+       {"--overwrite"}},
+      {{"fit-body", capture.string(), "--skeleton", (dir / "stick.bvh").string(), "--out",
+        never + ".glb"},
+       kExitInputError, {"stick.bvh", "not a humanoid"}},
       {{"track", capture.string(), "--start-headings", "0", "--out", never}, kExitUsage,
        {"--start-headings"}},
       {{"synth", "--size", "0x10", "--out", never}, kExitInputError, {"0x10"}},
@@ -124,6 +139,8 @@ TEST(MarkerlessBinary, BadInputsGetDocumentedExitCodesAndMessagesForPeople) {
   }
   EXPECT_FALSE(fs::exists(never));
   EXPECT_EQ(ReadFileToString(dir / "existing" / "keep.txt"), "keep me\n");
+  EXPECT_EQ(ReadFileToString(dir / "existing.glb"), "keep me\n");
+  EXPECT_FALSE(fs::exists(never + ".glb"));
   EXPECT_FALSE(fs::exists(dir / "o.bvh"));
 }
 

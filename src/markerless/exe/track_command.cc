@@ -60,9 +60,14 @@ int RunTrack(int argc, char** argv) {
   AddOverwriteFlag(&app, &options.overwrite, "the result folder");
   AddBodyFlag(&app, &options.body,
               "Tracker body; a built-in skin is built on the capture's ground-truth skeleton "
-              "(ground_truth/body.glb, else the ground-truth motion) or on --skeleton");
+              "(ground_truth/body.glb, else the ground-truth motion) or on --skeleton; auto: "
+              "the subject's proportions fitted to the first frames' silhouettes (--skeleton "
+              "the template, default humanoid; --skin its skin). Default: procedural on the "
+              "ground-truth skeleton when the capture has one, else auto");
   app.add_option("--skeleton", options.skeleton,
-                 "Skeleton for a built-in skin instead of the capture's: humanoid | S.asf | M.bvh");
+                 "Skeleton for a built-in skin instead of the capture's, or the template of "
+                 "--body auto: humanoid | S.asf | M.bvh");
+  AddBodyFitFlags(&app, &options.body_fit);
   app.add_option("--makehuman-dir", options.makehuman_dir,
                  "MakeHuman assets for --body makehuman (default: <shared data>/makehuman)");
   app.add_option("--masks", options.masks,
@@ -124,7 +129,8 @@ int RunTrack(int argc, char** argv) {
       "  markerless track walk_capture --body procedural --out walk_result\n"
       "  markerless track walk_capture --body makehuman:proxy741 --particles 200 --layers 10 \\\n"
       "      --resolution 160 --frames 0:299 --seed 3 --out walk_mh --overwrite\n"
-      "  markerless track real_capture --body subject.glb --init auto --out real_result");
+      "  markerless track real_capture --body subject.glb --init auto --out real_result\n"
+      "  markerless track real_capture --body auto --skin makehuman:proxy741 --out real_result");
   MARKERLESS_PARSE_FLAGS(app, argc, argv);
   ApplyVerbosity(verbosity);
   annealing.temporal = TemporalModelFromName(temporal);
@@ -142,6 +148,7 @@ int RunTrack(int argc, char** argv) {
                        signal, p.frame, p.done, p.total);
   });
   bar.Finish();
+  if (result.body_fit && verbosity.quiet) std::printf("%s\n", result.body_fit_table.c_str());
   std::printf("%s\n", result.ToString().c_str());
   return 0;
 }

@@ -8,6 +8,7 @@
 #include "markerless/io/mesh_io.h"
 #include "markerless/io/motion_io.h"
 #include "markerless/util/error.h"
+#include "markerless/util/require.h"
 #include "markerless/util/file_util.h"
 
 namespace markerless {
@@ -37,8 +38,10 @@ BodyModel BuildBody(const Skeleton& skeleton, const std::string& skin_spec,
   } else if (skin_spec == "cylinders") {
     body = MakeCylinderBody(skeleton);
   } else if (skin_spec == "makehuman" || skin_spec.rfind("makehuman:", 0) == 0) {
-    MARKERLESS_CHECK(!options.makehuman_dir.empty(),
-                     "skin '{}' needs the MakeHuman assets folder (--makehuman-dir)", skin_spec);
+    MARKERLESS_REQUIRE(!options.makehuman_dir.empty(),
+                       "skin '{}' needs the MakeHuman assets folder: pass --makehuman-dir DIR or "
+                       "set MARKERLESS_DATA to the shared data (DIR/makehuman)",
+                       skin_spec);
     MakeHumanBodyOptions makehuman;
     makehuman.data_dir = options.makehuman_dir;
     if (skin_spec.size() > 10) makehuman.proxy = skin_spec.substr(10);

@@ -10,6 +10,7 @@ markerless_add_library(pipeline
     convert.cc
     mask_source.cc
     initial_state.cc
+    body_fit_pipeline.cc
     tracking_pipeline.cc
     segment_pipeline.cc
     synth_pipeline.cc
@@ -30,4 +31,5 @@ markerless_add_test(pipeline segment_pipeline_test SOURCES segment_pipeline_test
 markerless_add_test(pipeline eval_pipeline_test SOURCES eval_pipeline_test.cc LINK markerless_pipeline markerless_synth_testing nlohmann_json::nlohmann_json)
 markerless_add_test(pipeline overlay_pipeline_test SOURCES overlay_pipeline_test.cc LINK markerless_pipeline markerless_synth_testing)
 markerless_add_test(pipeline tracking_pipeline_test SOURCES tracking_pipeline_test.cc LINK markerless_pipeline markerless_synth_testing)
+markerless_add_test(pipeline body_fit_pipeline_test SOURCES body_fit_pipeline_test.cc LINK markerless_pipeline markerless_synth_testing)
 markerless_add_test(pipeline experiment_test SOURCES experiment_test.cc LINK markerless_pipeline)

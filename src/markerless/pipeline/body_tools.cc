@@ -11,6 +11,8 @@
 #include <nlohmann/json.hpp>
 
 #include "markerless/body/body_builders.h"
+#include "markerless/body/body_proportions.h"
+#include "markerless/util/data_path.h"
 #include "markerless/body/kinematics.h"
 #include "markerless/body/skinning.h"
 #include "markerless/body/tracking_layout.h"
@@ -39,6 +41,17 @@ nlohmann::json SkeletonSummary(const Skeleton& skeleton) {
   json["joints"] = skeleton.NumJoints();
   json["channels"] = skeleton.NumChannels();
   json["height_m"] = SkeletonHeight(skeleton);
+  // The lengths eval compares and fit-body estimates (body/body_proportions.h), where the
+  // skeleton names the evaluation joints.
+  try {
+    const SkeletonMeasurements m = MeasureSkeleton(skeleton);
+    nlohmann::json proportions;
+    proportions["stature"] = m.stature_m;
+    for (int s = 0; s < kNumBodySegments; ++s)
+      proportions[BodySegmentName(static_cast<BodySegment>(s))] = m.length_m[s];
+    json["proportions_m"] = proportions;
+  } catch (const InvalidInputError&) {
+  }
   return json;
 }
 
@@ -338,6 +351,18 @@ PoseResult WritePose(const PoseOptions& options) {
     throw;
   }
   return result;
+}
+
+BodySourceOptions MakeBodySourceOptions(const TrackingLayoutOptions& layout,
+                                        const std::filesystem::path& makehuman_dir) {
+  BodySourceOptions source;
+  source.layout = layout;
+  source.makehuman_dir = makehuman_dir;
+  if (source.makehuman_dir.empty()) {
+    const std::optional<std::filesystem::path> data = SharedDataDir();
+    source.makehuman_dir = (data ? *data : SharedDataDirSetting()) / "makehuman";
+  }
+  return source;
 }
 
 }  // namespace markerless

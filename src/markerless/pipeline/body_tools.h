@@ -28,6 +28,10 @@ struct BodyFileOptions {
 // existing out without overwrite, an unknown spec.
 BodyModel BuildBodyFile(const BodyFileOptions& options);
 
+// BodySourceOptions with a tracking layout and the MakeHuman folder (empty: <shared data>/makehuman).
+BodySourceOptions MakeBodySourceOptions(const TrackingLayoutOptions& layout,
+                                        const std::filesystem::path& makehuman_dir);
+
 // A summary of any supported file (.asf, .amc with its skeleton, .bvh, .glb/.gltf bodies,
 // meshes): {"file", "kind", ...counts}; a skeleton without a tracking layout has
 // "tracking_layout" (why) instead of "dof". InvalidInputError for an unsupported extension.

@@ -34,45 +34,32 @@ bool SameFolder(const fs::path& a, const fs::path& b) {
 
 namespace {
 
-// The result must come from a body with the subject's proportions: the median length over frames
-// of each limb and torso segment between evaluation joints (a rigid skeleton keeps them constant)
-// must agree with the ground truth's within max(30 mm, 20 %). Otherwise the errors would measure
-// a different skeleton, not the tracking: InvalidInputError naming the segment and both lengths.
-void CheckSameBoneLengths(const GroundTruthJoints& truth, const GroundTruthJoints& estimate,
-                          const std::string& truth_name, const std::string& estimate_name) {
-  const std::array<int, kNumEvalJoints> t = FindEvalJoints(truth.joint_names, truth_name);
-  const std::array<int, kNumEvalJoints> e = FindEvalJoints(estimate.joint_names, estimate_name);
-  using J = EvalJoint;
-  const std::array<std::pair<J, J>, 11> segments = {{
-      {J::kPelvis, J::kThorax},          {J::kLeftHip, J::kRightHip},
-      {J::kLeftShoulder, J::kRightShoulder}, {J::kLeftHip, J::kLeftKnee},
-      {J::kLeftKnee, J::kLeftAnkle},     {J::kRightHip, J::kRightKnee},
-      {J::kRightKnee, J::kRightAnkle},   {J::kLeftShoulder, J::kLeftElbow},
-      {J::kLeftElbow, J::kLeftWrist},    {J::kRightShoulder, J::kRightElbow},
-      {J::kRightElbow, J::kRightWrist}}};
-  const auto median_length = [](const GroundTruthJoints& joints, int a, int b) {
-    std::vector<double> lengths;
-    for (const std::vector<Eigen::Vector3d>& frame : joints.positions) {
-      if (a >= static_cast<int>(frame.size()) || b >= static_cast<int>(frame.size())) continue;
-      const double length = (frame[a] - frame[b]).norm();
-      if (std::isfinite(length)) lengths.push_back(length);
-    }
-    if (lengths.empty()) return std::numeric_limits<double>::quiet_NaN();
-    std::nth_element(lengths.begin(), lengths.begin() + lengths.size() / 2, lengths.end());
-    return lengths[lengths.size() / 2];
-  };
-  for (const auto& [a, b] : segments) {
-    const int ia = static_cast<int>(a), ib = static_cast<int>(b);
-    const double truth_length = median_length(truth, t[ia], t[ib]);
-    const double estimate_length = median_length(estimate, e[ia], e[ib]);
-    if (!std::isfinite(truth_length) || !std::isfinite(estimate_length)) continue;
-    MARKERLESS_REQUIRE(
-        std::abs(estimate_length - truth_length) <= std::max(0.030, 0.2 * truth_length),
-        "the result's skeleton does not match the ground truth's: segment {}-{} is {:.0f} mm in "
-        "{} but {:.0f} mm in {} (track with a body of the subject's proportions)",
-        EvalJointName(a), EvalJointName(b), estimate_length * 1e3, estimate_name,
-        truth_length * 1e3, truth_name);
-  }
+// A result can only be scored against a truth of the same person: when the segments
+// (SegmentLength) are off by more than 25 % in the median, the skeleton is clearly another
+// person's (or another size altogether), and the joint errors would measure that, not the
+// tracking. A body whose proportions were estimated (fit-body, track --body auto) passes even
+// with a joint the silhouettes hardly show misplaced (the hip joints inside the pelvis: up to
+// 45 % on the hip width); its errors are reported per segment in the summary instead.
+void RequireSamePerson(const std::vector<SegmentLength>& segments, const std::string& truth_name,
+                       const std::string& estimate_name) {
+  std::vector<const SegmentLength*> compared;
+  for (const SegmentLength& segment : segments)
+    if (std::isfinite(segment.truth_m) && std::isfinite(segment.estimate_m) && segment.truth_m > 0)
+      compared.push_back(&segment);
+  if (compared.empty()) return;
+  std::sort(compared.begin(), compared.end(), [](const SegmentLength* a, const SegmentLength* b) {
+    return std::abs(a->ErrorFraction()) < std::abs(b->ErrorFraction());
+  });
+  const SegmentLength& median = *compared[compared.size() / 2];
+  const SegmentLength& worst = *compared.back();
+  MARKERLESS_REQUIRE(
+      std::abs(median.ErrorFraction()) <= 0.25,
+      "the result's body is not the person of the ground truth: half of its limb and torso "
+      "segments are off by more than {:.0f} % (e.g. {} is {:.0f} mm long in {} but {:.0f} mm in "
+      "{}); track with a body of this person's proportions (e.g. --body auto, fitted to the "
+      "silhouettes)",
+      100.0 * std::abs(median.ErrorFraction()), worst.Name(), worst.estimate_m * 1e3,
+      estimate_name, worst.truth_m * 1e3, truth_name);
 }
 
 }  // namespace
@@ -152,9 +139,12 @@ EvalPipelineSummary RunEvalPipeline(const EvalPipelineOptions& options) {
                      info.frame_count);
   }
 
-  CheckSameBoneLengths(*truth, estimate, truth_file.string(), estimate_file.string());
+  const std::vector<SegmentLength> segments =
+      CompareSegmentLengths(*truth, estimate, truth_file.string(), estimate_file.string());
+  RequireSamePerson(segments, truth_file.string(), estimate_file.string());
   out.evaluation = EvaluateJoints(*truth, estimate, info.first_frame, options.evaluation,
                                   truth_file.string(), estimate_file.string());
+  out.evaluation.segments = segments;
 
   out.out_dir = out_dir;
   StagedDirectory staged(out_dir, options.overwrite);

@@ -7,7 +7,8 @@
 // RESULT/joints.json (frame k = capture frame first_frame + k). Writes into DIR (default
 // RESULT/eval; staged in DIR.partial and renamed at the end; an existing DIR is replaced only
 // with overwrite):
-//   summary.json           overall figures (eval/evaluation.h WriteEvaluationSummary)
+//   summary.json           overall figures and the bone-length error of each limb and torso
+//                          segment (eval/evaluation.h WriteEvaluationSummary, SegmentLength)
 //   per_frame.csv          per-frame and per-joint errors (WriteEvaluationCsv)
 //   error_position.png     mpjpe and root-aligned error against frame (gnuplot; eval/plots.h)
 //   error_orientation.png  torso orientation error against frame
@@ -48,7 +49,9 @@ struct EvalPipelineSummary {
 // joints; no tracked frame; result frames outside the capture's frames (different lengths); a
 // result frame rate different from the capture's; a joints file whose frame count differs from
 // result.json's frame_count; joint names that do not include the 15 evaluation joints (in either
-// file); an existing output folder without overwrite. IoError / ParseError from reading the
+// file); a result of another person (half of the 11 segments off by more than 25 %, e.g. a body
+// of another size; a fitted body's differences are reported per segment instead); an existing
+// output folder without overwrite. IoError / ParseError from reading the
 // inputs; IoError when gnuplot is missing or fails (nothing is then written).
 EvalPipelineSummary RunEvalPipeline(const EvalPipelineOptions& options);
 

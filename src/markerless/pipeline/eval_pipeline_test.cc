@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <limits>
@@ -103,27 +104,66 @@ TEST(EvalPipelineTest, ShiftedTruthGivesTenMillimetresAndWritesEveryFile) {
   }
 }
 
-TEST(EvalPipelineTest, ResultOfABodyWithOtherProportionsIsRejected) {
-  // The truth scaled by 1.5 about the pelvis: every segment is 50 % longer (a different subject).
-  GroundTruthJoints scaled = CaptureTruth();
-  scaled.positions.resize(3);
-  for (std::vector<Eigen::Vector3d>& frame : scaled.positions) {
-    const Eigen::Vector3d pelvis = frame[0];
-    for (Eigen::Vector3d& p : frame) p = pelvis + 1.5 * (p - pelvis);
-  }
+TEST(EvalPipelineTest, ResultOfAnotherPersonIsRejectedAFittedBodyIsScoredPerSegment) {
+  // The truth scaled about the pelvis: by 1.5 every segment is 50 % longer (another person).
+  const auto scaled_truth = [](double factor) {
+    GroundTruthJoints scaled = CaptureTruth();
+    scaled.positions.resize(3);
+    for (std::vector<Eigen::Vector3d>& frame : scaled.positions) {
+      const Eigen::Vector3d pelvis = frame[0];
+      for (Eigen::Vector3d& p : frame) p = pelvis + factor * (p - pelvis);
+    }
+    return scaled;
+  };
   const fs::path dir = testing::MakeTempDir();
-  const fs::path result = MakeResult(dir / "result", 0, 3, {0, 0, 0}, 0, &scaled);
+  GroundTruthJoints other = scaled_truth(1.5);
+  const fs::path result = MakeResult(dir / "result", 0, 3, {0, 0, 0}, 0, &other);
   EvalPipelineOptions options;
   options.capture = SharedCapture();
   options.result = result;
   options.plots = false;
   try {
     RunEvalPipeline(options);
-    FAIL() << "a result of another skeleton was evaluated";
+    FAIL() << "a result of another person was evaluated";
   } catch (const InvalidInputError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("does not match the ground truth"));
+    EXPECT_THAT(e.what(), HasSubstr("is not the person of the ground truth"));
     EXPECT_THAT(e.what(), HasSubstr("mm"));
+    EXPECT_THAT(e.what(), HasSubstr("more than 50 %"));
   }
+  EXPECT_FALSE(fs::exists(result / "eval"));
+  // 6 % longer everywhere (a body whose proportions were estimated): scored, and the bone-length
+  // error of each segment reported. (A hip width off by 45 % alone passes too: see below.)
+  GroundTruthJoints fitted = scaled_truth(1.06);
+  const fs::path fitted_result = MakeResult(dir / "fitted", 0, 3, {0, 0, 0}, 0, &fitted);
+  const EvalPipelineSummary summary =
+      RunEvalPipeline({.capture = SharedCapture(), .result = fitted_result, .plots = false});
+  ASSERT_EQ(summary.evaluation.segments.size(), 11u);
+  for (const SegmentLength& segment : summary.evaluation.segments)
+    EXPECT_NEAR(segment.ErrorFraction(), 0.06, 1e-6) << segment.Name();
+  const nlohmann::json json = nlohmann::json::parse(ReadFileToString(fitted_result / "eval" / "summary.json"));
+  ASSERT_EQ(json.at("segment_lengths").size(), 11u);
+  EXPECT_EQ(json.at("segment_lengths")[3].at("segment"), "l_hip-l_knee");
+  EXPECT_NEAR(json.at("segment_lengths")[3].at("error_percent").get<double>(), 6.0, 1e-4);
+  EXPECT_NEAR(json.at("max_segment_error_percent").get<double>(), 6.0, 1e-4);
+  EXPECT_GT(summary.evaluation.summary.mpjpe_mm, 0.0);  // the joints are off by the scaling
+  // Hip joints 45 % further apart, the rest the truth's: one hidden joint misplaced, scored.
+  GroundTruthJoints wide = CaptureTruth();
+  wide.positions.resize(3);
+  const auto index = [&](const char* name) {
+    return static_cast<int>(std::find(wide.joint_names.begin(), wide.joint_names.end(), name) -
+                            wide.joint_names.begin());
+  };
+  const int left = index("l_hip"), right = index("r_hip");
+  ASSERT_LT(left, static_cast<int>(wide.joint_names.size()));
+  for (std::vector<Eigen::Vector3d>& frame : wide.positions) {
+    const Eigen::Vector3d middle = 0.5 * (frame[left] + frame[right]);
+    frame[left] = middle + 1.45 * (frame[left] - middle);
+    frame[right] = middle + 1.45 * (frame[right] - middle);
+  }
+  const EvalPipelineSummary hips = RunEvalPipeline(
+      {.capture = SharedCapture(), .result = MakeResult(dir / "hips", 0, 3, {0, 0, 0}, 0, &wide),
+       .plots = false});
+  EXPECT_NEAR(hips.evaluation.segments[1].ErrorFraction(), 0.45, 1e-6);
   // The same joints moved rigidly (same proportions) are accepted.
   EXPECT_NO_THROW(RunEvalPipeline({.capture = SharedCapture(),
                                .result = MakeResult(dir / "moved", 0, 3, {0.2, 0, 0}),

@@ -8,6 +8,7 @@
 #include "markerless/body/builtin_motion.h"
 #include "markerless/camera/rig.h"
 #include "markerless/io/body_file.h"
+#include "markerless/pipeline/body_tools.h"
 #include "markerless/pipeline/motion_input.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
@@ -57,7 +58,10 @@ BodyModel LoadSynthBody(const SynthPipelineOptions& options, const Skeleton& ske
     }
     // A plain mesh: bound to the motion's skeleton.
   }
-  return BuildBody(skeleton, options.body, options.source);
+  BodySourceOptions source = options.source;
+  if (source.makehuman_dir.empty())  // as track: the shared data's MakeHuman folder
+    source.makehuman_dir = MakeBodySourceOptions(source.layout, {}).makehuman_dir;
+  return BuildBody(skeleton, options.body, source);
 }
 
 // options.synth with the textual options (up, size, calibration error, offset) applied.

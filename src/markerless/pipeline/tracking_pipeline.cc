@@ -17,6 +17,7 @@
 #include "markerless/io/body_source.h"
 #include "markerless/io/bvh.h"
 #include "markerless/io/tracking_result.h"
+#include "markerless/pipeline/body_tools.h"
 #include "markerless/pipeline/initial_state.h"
 #include "markerless/track/state_corruption.h"
 #include "markerless/pipeline/mask_source.h"
@@ -37,12 +38,13 @@ namespace {
 constexpr const char* kVersion = "0.1.0";
 constexpr const char* kGroundTruthBody = "ground_truth/body.glb";
 
-Json OptionsJson(const TrackingPipelineOptions& options, const AnnealedParticleFilter& filter,
-                 const std::string& masks, const std::string& init, int first, int last) {
+Json OptionsJson(const TrackingPipelineOptions& options, const Capture& capture,
+                 const AnnealedParticleFilter& filter, const std::string& masks,
+                 const std::string& init, int first, int last) {
   const AnnealingOptions& a = filter.options();
   std::vector<double> stddev(a.initial_stddev.data(), a.initial_stddev.data() + a.initial_stddev.size());
   Json json;
-  json["body"] = options.body;
+  json["body"] = options.body.empty() ? "(default)" : options.body;
   json["skeleton"] = options.skeleton;
   json["masks"] = masks;
   json["init"] = init;
@@ -74,6 +76,15 @@ Json OptionsJson(const TrackingPipelineOptions& options, const AnnealedParticleF
                           {"unexplained_weight", start.unexplained_weight}};
   }
   if (!options.corrupt.empty()) json["corrupt"] = options.corrupt;
+  if (ResolvedBodySpec(options, capture) == "auto") {
+    const BodyFitSettings& fit = options.body_fit;
+    json["body_fit"] = {{"skeleton", options.skeleton.empty() ? fit.skeleton : options.skeleton},
+                        {"skin", fit.skin}, {"span_s", fit.span_s}, {"frames", fit.fit.frames},
+                        {"steps", fit.fit.steps}, {"sweeps", fit.fit.sweeps},
+                        {"min_gain", fit.fit.min_gain}, {"pose_passes", fit.fit.pose_passes},
+                        {"min_factor", fit.fit.min_factor}, {"max_factor", fit.fit.max_factor},
+                        {"min_overall", fit.fit.min_overall}, {"max_overall", fit.fit.max_overall}};
+  }
   json["layout_ankles"] = options.layout.ankles;
   json["layout_wrists"] = options.layout.wrists;
   json["layout_spine"] = options.layout.spine;
@@ -112,6 +123,7 @@ bool TrackingPipelineOptions::Check(std::string* why) const {
   if (!annealing.Check(&reason) || !sigma.Check(&reason) || !energy.Check(&reason) ||
       !observation.Check(&reason) || !auto_start.Check(&reason))
     return fail(reason);
+  if ((body == "auto" || body.empty()) && !body_fit.Check(&reason)) return fail(reason);
   if (log_every < 0) return fail(fmt::format("--log-every {} is negative", log_every));
   if (!corrupt.empty()) {
     try {
@@ -125,43 +137,48 @@ bool TrackingPipelineOptions::Check(std::string* why) const {
   return true;
 }
 
+std::string ResolvedBodySpec(const TrackingPipelineOptions& options, const Capture& capture) {
+  if (!options.body.empty()) return options.body;
+  if (options.no_ground_truth) return "auto";
+  const bool truth_skeleton = fs::exists(capture.dir() / kGroundTruthBody) ||
+                              !capture.manifest().ground_truth_motion.empty();
+  return truth_skeleton || !options.skeleton.empty() ? "procedural" : "auto";
+}
+
 BodyModel LoadTrackingBody(const TrackingPipelineOptions& options, const Capture& capture,
                            std::string* description) {
-  if (!IsBuiltInSkinSpec(options.body)) {
+  const std::string spec = ResolvedBodySpec(options, capture);
+  MARKERLESS_CHECK(spec != "auto", "LoadTrackingBody: body auto is fitted by the pipeline");
+  if (!IsBuiltInSkinSpec(spec)) {
     MARKERLESS_REQUIRE(options.skeleton.empty(),
                      "--skeleton only applies to a built-in skin (procedural, cylinders, "
-                     "makehuman), not to the body file '{}'",
-                     options.body);
+                     "makehuman) or to auto, not to the body file '{}'",
+                     spec);
     if (options.no_ground_truth) {
-      const fs::path file = fs::weakly_canonical(fs::absolute(options.body));
+      const fs::path file = fs::weakly_canonical(fs::absolute(spec));
       const fs::path truth_dir = fs::weakly_canonical(fs::absolute(capture.dir() / "ground_truth"));
       const auto [end, unused] =
           std::mismatch(truth_dir.begin(), truth_dir.end(), file.begin(), file.end());
       MARKERLESS_REQUIRE(end != truth_dir.end(),
                          "--body {} with --no-ground-truth: the file lies in the capture's "
                          "ground_truth folder",
-                         options.body);
+                         spec);
     }
-    *description = options.body;
-    BodyModel body = LoadBody(options.body);
+    *description = spec;
+    BodyModel body = LoadBody(spec);
     body.Validate();
     return body;
   }
-  BodySourceOptions source;
-  source.layout = options.layout;
-  source.makehuman_dir = options.makehuman_dir;
-  if (source.makehuman_dir.empty()) {
-    const std::optional<fs::path> data = SharedDataDir();
-    source.makehuman_dir = (data ? *data : SharedDataDirSetting()) / "makehuman";
-  }
+  const BodySourceOptions source = MakeBodySourceOptions(options.layout, options.makehuman_dir);
   Skeleton skeleton;
   std::string skeleton_source;
   const fs::path truth_body = capture.dir() / kGroundTruthBody;
   MARKERLESS_REQUIRE(!options.no_ground_truth || !options.skeleton.empty(),
                      "--body {} with --no-ground-truth: a built-in skin would be built on the "
-                     "capture's ground-truth skeleton; pass --skeleton SPEC (e.g. humanoid, an ASF "
-                     "or BVH of your own) or a body file",
-                     options.body);
+                     "capture's ground-truth skeleton; pass --body auto (fitted to the "
+                     "silhouettes), --skeleton SPEC (e.g. humanoid, an ASF or BVH of your own) or "
+                     "a body file",
+                     spec);
   if (!options.skeleton.empty()) {
     skeleton = LoadSkeletonSpec(options.skeleton, source);
     skeleton_source = options.skeleton;
@@ -174,11 +191,12 @@ BodyModel LoadTrackingBody(const TrackingPipelineOptions& options, const Capture
   } else {
     MARKERLESS_THROW(InvalidInputError,
                      "--body {}: capture {} has no ground-truth skeleton ({} or a ground-truth "
-                     "motion) to build it on; pass --skeleton SPEC or a body file",
-                     options.body, capture.dir().string(), kGroundTruthBody);
+                     "motion) to build it on; pass --body auto (fitted to the silhouettes), "
+                     "--skeleton SPEC or a body file",
+                     spec, capture.dir().string(), kGroundTruthBody);
   }
-  *description = fmt::format("{} on the skeleton of {}", options.body, skeleton_source);
-  return BuildBody(skeleton, options.body, source);
+  *description = fmt::format("{} on the skeleton of {}", spec, skeleton_source);
+  return BuildBody(skeleton, spec, source);
 }
 
 std::string TrackingPipelineSummary::ToString() const {
@@ -191,6 +209,9 @@ std::string TrackingPipelineSummary::ToString() const {
                         *mean_joint_error_m * 1e3, *max_joint_error_m * 1e3);
   if (lost_frames) text += fmt::format("; lost at {} frames", lost_frames);
   if (empty_views) text += fmt::format("; {} empty views skipped", empty_views);
+  if (body_fit)
+    text += fmt::format("; body fitted to frames {} in {:.1f} s", fmt::join(body_fit->frames, ", "),
+                        body_fit->seconds);
   text += fmt::format("; masks {}, init {}; result in {}", masks, init, result_dir.string());
   return text;
 }
@@ -218,7 +239,26 @@ TrackingPipelineSummary RunTrackingPipeline(
   TrackingPipelineSummary result;
   result.masks = masks.kind();
   result.first_frame = first_frame;
-  const BodyModel body = LoadTrackingBody(options, capture, &result.body);
+  const std::string body_spec = ResolvedBodySpec(options, capture);
+  const BodyModel body = [&] {
+    if (body_spec != "auto") return LoadTrackingBody(options, capture, &result.body);
+    BodyFitSettings settings = options.body_fit;
+    if (!options.skeleton.empty()) settings.skeleton = options.skeleton;
+    const BodyModel template_body =
+        BuildTemplateBody(settings, MakeBodySourceOptions(options.layout, options.makehuman_dir));
+    AnnealingOptions fit_annealing = options.annealing;
+    if (fit_annealing.initial_stddev.size() == 0)
+      fit_annealing.initial_stddev = DefaultInitialStddev(template_body.layout, options.sigma);
+    result.body_fit = FitBodyToCapture(capture, &masks, template_body, first_frame, last_frame,
+                                       settings, fit_annealing, options.energy, options.observation);
+    result.body_fit_table = DescribeBodyFit(*result.body_fit, template_body);
+    result.body = fmt::format("auto: {} on the {} skeleton fitted to frames {}", settings.skin,
+                              settings.skeleton, fmt::join(result.body_fit->frames, ", "));
+    spdlog::info("body fitted to the silhouettes of frames {} in {:.1f} s:\n{}",
+                 fmt::join(result.body_fit->frames, ", "), result.body_fit->seconds,
+                 result.body_fit_table);
+    return result.body_fit->body;
+  }();
   // nullopt with --no-ground-truth too: the capture was opened as if it had no ground truth.
   const std::optional<GroundTruthJoints> truth = capture.ReadGroundTruthJoints();
   std::optional<EvalJointSet> eval_set;
@@ -264,6 +304,11 @@ TrackingPipelineSummary RunTrackingPipeline(
                        result.body, capture.dir().string(), first_frame,
                        fit.final_mean_error_m * 1e3, fit.final_max_error_m * 1e3,
                        options.init_max_error_m * 1e3);
+  } else if (init == "auto" && result.body_fit) {
+    initial_state = result.body_fit->poses.front();  // searched and refined by the fit
+    result.init_energy = result.body_fit->start.energy;
+    result.init_seconds = result.body_fit->start.seconds;
+    result.init_evaluations = result.body_fit->start.evaluations;
   } else if (init != "standing" && init != "auto") {
     initial_state = ReadInitialState(init, body.layout);
   }
@@ -284,7 +329,7 @@ TrackingPipelineSummary RunTrackingPipeline(
   tracked.info.capture = fs::absolute(capture.dir()).lexically_normal();
   tracked.info.first_frame = first_frame;
   tracked.info.frame_rate_hz = capture.manifest().frame_rate_hz;
-  tracked.info.options_json = OptionsJson(options, filter, result.masks, init, first_frame, last_frame).dump();
+  tracked.info.options_json = OptionsJson(options, capture, filter, result.masks, init, first_frame, last_frame).dump();
   tracked.info.provenance = {{"tool", "markerless track"},
                              {"version", kVersion},
                              {"command_line", options.command_line},
@@ -293,6 +338,17 @@ TrackingPipelineSummary RunTrackingPipeline(
                              {"masks", result.masks},
                              {"init", init},
                              {"ground_truth", options.no_ground_truth ? "not read" : "read"}};
+  if (result.body_fit) {
+    const BodyFitReport& fit = *result.body_fit;
+    std::string factors = fmt::format("overall {:.4f}", fit.proportions.overall);
+    for (int i = 0; i < kNumBodySegments; ++i)
+      factors += fmt::format(", {} {:.4f}", BodySegmentName(static_cast<BodySegment>(i)),
+                             fit.proportions.segment[i]);
+    factors += fmt::format(", girth {:.4f}", fit.girth);
+    tracked.info.provenance["body_fit_factors"] = factors;
+    tracked.info.provenance["body_fit_seconds"] = fmt::format("{:.3f}", fit.seconds);
+    tracked.info.provenance["init_energy"] = fmt::format("{:.6f}", fit.start.energy);
+  }
   if (result.init == "truth")
     tracked.info.provenance["init_error_mm"] = fmt::format("{:.3f}", result.init_error_m * 1e3);
   tracked.body = body;
@@ -326,7 +382,7 @@ TrackingPipelineSummary RunTrackingPipeline(
       }
       if (frame == first_frame && init == "standing") {
         filter.InitialiseStanding(observations, capture.manifest().world_up);
-      } else if (frame == first_frame && init == "auto") {
+      } else if (frame == first_frame && init == "auto" && !result.body_fit) {
         const AutoStartReport start =
             filter.InitialiseAuto(observations, capture.manifest().world_up, options.auto_start);
         result.init_energy = start.energy;

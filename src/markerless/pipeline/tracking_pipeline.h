@@ -12,7 +12,12 @@
 // Body: a body file (.glb/.gltf, io/body_file.h), or a built-in skin (procedural, cylinders,
 // makehuman[:PROXY], io/body_source.h) built on the capture's ground-truth skeleton: that of
 // ground_truth/body.glb when the capture has one (synth writes it), else that of the
-// ground-truth motion BVH; --skeleton SPEC overrides both.
+// ground-truth motion BVH; --skeleton SPEC overrides both. `auto`: the subject's body fitted to
+// the silhouettes of the first tracked frames (pipeline/body_fit_pipeline.h: the template
+// skeleton --skeleton, default the built-in humanoid, with the skin body_fit.skin); with init
+// auto the fit's pose of the first frame starts the tracking (the fit searched it already).
+// "" (the default): procedural on the ground-truth skeleton when the capture has one and
+// ground truth is read, else auto.
 //
 // Initial state of the first tracked frame (pipeline/initial_state.h):
 //   truth     the state fitted to the capture's ground-truth joints of that frame: the layout's
@@ -47,6 +52,7 @@
 
 #include "markerless/body/body_model.h"
 #include "markerless/body/tracking_layout.h"
+#include "markerless/pipeline/body_fit_pipeline.h"
 #include "markerless/io/capture.h"
 #include "markerless/segment/capture_segmenter.h"
 #include "markerless/track/energy.h"
@@ -60,8 +66,10 @@ struct TrackingPipelineOptions {
   std::filesystem::path capture;      // the capture folder
   std::filesystem::path out;          // the result folder
   bool overwrite = false;             // replace an existing result folder
-  std::string body = "procedural";    // body file, or procedural | cylinders | makehuman[:PROXY]
+  std::string body;                   // "" | auto | body file | procedural | cylinders | makehuman[:PROXY]
   std::string skeleton;               // skeleton spec for a built-in skin ("" = the capture's)
+                                      // or auto's template ("" = humanoid)
+  BodyFitSettings body_fit;           // body auto: skin, fit frames and search
   std::filesystem::path makehuman_dir;  // MakeHuman assets ("" = <shared data>/makehuman)
   // Tracking layout of a built-in body: the 25 DOF plus the mid-spine (28; on the CMU boxing take
   // the rigid torso could not follow the shoulders' twist: 130 -> 74 mm over its first 2 s, and
@@ -109,6 +117,8 @@ struct TrackingPipelineSummary {
   std::string masks;                  // where the masks came from: capture | segment | truth
   std::string init;                   // truth | auto | standing | file
   std::string body;                   // body description (file or spec + skeleton source)
+  std::optional<BodyFitReport> body_fit;  // body auto: what the fit found
+  std::string body_fit_table;         // body auto: DescribeBodyFit
   double init_error_m = 0;            // init truth: mean joint error of the fitted state [m]
   double init_energy = 0;             // init auto: energy of the pose found
   double init_seconds = 0;            // init auto: its search's wall time
@@ -128,7 +138,12 @@ struct TrackingPipelineSummary {
 // PART@FRAME of TrackingPipelineOptions::corrupt; InvalidInputError naming the spec otherwise.
 std::pair<StateCorruption, int> ParseCorruption(const std::string& spec);
 
-// The body the tracker uses (see the file comment) and a description of where it came from.
+// The body spec the options mean for this capture: options.body, or for "" procedural / auto
+// (see the file comment).
+std::string ResolvedBodySpec(const TrackingPipelineOptions& options, const Capture& capture);
+
+// The body the tracker uses (see the file comment; not `auto`, which RunTrackingPipeline fits)
+// and a description of where it came from.
 BodyModel LoadTrackingBody(const TrackingPipelineOptions& options, const Capture& capture,
                            std::string* description);
 

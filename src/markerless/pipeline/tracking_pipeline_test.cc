@@ -465,5 +465,65 @@ TEST(TrackingPipelineTest, NoGroundTruthReadsNothingOfTheTruthAndRefusesWhatNeed
   std::printf("no-ground-truth start on the test capture: %s\n", scored.evaluation.OneLine().c_str());
 }
 
+// The body fit's settings for tests: 2 fit frames, one step size, a small first-pose search.
+BodyFitSettings SmallFit() {
+  BodyFitSettings fit;
+  fit.skin = "cylinders";
+  fit.span_s = 0.05;  // frames 3 and 6 of the 60 Hz capture
+  fit.fit.frames = 2;
+  fit.fit.steps = {0.08};
+  fit.fit.sweeps = 1;
+  fit.fit.start.headings = 2;
+  fit.fit.start.limb_rounds = 1;
+  fit.fit.start.anneal_passes = 0;
+  return fit;
+}
+
+TEST(TrackingPipelineTest, BodyAutoIsTheDefaultWithoutTruthAndStartsFromTheFitsPose) {
+  const fs::path dir = testing::MakeTempDir();
+  const fs::path capture = dir / "capture";
+  fs::copy(Capture2(), capture, fs::copy_options::recursive);
+  for (const char* name : {"joints.json", "motion.bvh", "body.glb"})
+    std::ofstream(capture / "ground_truth" / name, std::ios::trunc) << "not a ground-truth file";
+  TrackingPipelineOptions options = FastOptions(capture, dir / "result");
+  options.masks = "segment";
+  options.frames = "3:5";
+  options.init = "";
+  options.body = "";  // the default: auto without ground truth
+  options.no_ground_truth = true;
+  options.body_fit = SmallFit();
+  const TrackingPipelineSummary summary = RunTrackingPipeline(options);
+  ASSERT_TRUE(summary.body_fit.has_value());
+  EXPECT_EQ(summary.body_fit->frames, (std::vector<int>{3, 5}));
+  EXPECT_EQ(summary.init, "auto");
+  EXPECT_EQ(summary.init_evaluations, summary.body_fit->start.evaluations);
+  ExpectContains(summary.body, "auto: cylinders on the humanoid skeleton");
+  ExpectContains(summary.body_fit_table, "stature");
+  ExpectContains(summary.ToString(), "body fitted to frames 3, 5");
+  EXPECT_EQ(summary.frames, 3);
+  const TrackingResult read = ReadTrackingResult(dir / "result");
+  ExpectContains(read.info.provenance.at("body_fit_factors"), "overall");
+  ExpectContains(read.info.options_json, "\"body_fit\"");
+  // The result's body is the fitted one, and the first tracked frame starts at the fit's pose
+  // of that frame (no second search): its energy is at most the fit's.
+  EXPECT_EQ(read.body.skin.vertices, summary.body_fit->body.skin.vertices);
+  EXPECT_LE(read.log.front().energy, summary.body_fit->start.energy + 0.05);
+  // Same bytes again (a seeded fit).
+  TrackingPipelineOptions again = options;
+  again.out = dir / "again";
+  again.annealing.threads = 2;
+  RunTrackingPipeline(again);
+  EXPECT_EQ(ReadFileToString(dir / "again" / "state.csv"), ReadFileToString(dir / "result" / "state.csv"));
+  // eval scores the fitted body against the intact capture, segment by segment.
+  EvalPipelineOptions eval;
+  eval.capture = Capture2();
+  eval.result = dir / "result";
+  eval.plots = false;
+  const EvalPipelineSummary scored = RunEvalPipeline(eval);
+  EXPECT_EQ(scored.evaluation.segments.size(), 11u);
+  std::printf("body auto on the test capture: %s\n%s\n", scored.evaluation.OneLine().c_str(),
+              summary.body_fit_table.c_str());
+}
+
 }  // namespace
 }  // namespace markerless

@@ -11,6 +11,7 @@ markerless_add_library(track
     state_corruption.cc
     start_poses.cc
     tracker.cc
+    body_fit.cc
   PUBLIC_LINK markerless_render markerless_camera markerless_body markerless_image
     markerless_util
   PRIVATE_LINK spdlog::spdlog nlohmann_json::nlohmann_json)
@@ -22,6 +23,7 @@ markerless_add_test(track energy_test SOURCES energy_test.cc LINK markerless_tra
 markerless_add_benchmark(track energy_benchmark SOURCES energy_benchmark.cc LINK markerless_track markerless_io)
 markerless_add_test(track tracker_test SOURCES tracker_test.cc LINK markerless_track)
 markerless_add_benchmark(track tracker_benchmark SOURCES tracker_benchmark.cc LINK markerless_track markerless_io)
+markerless_add_test(track body_fit_test SOURCES body_fit_test.cc LINK markerless_track)
 markerless_add_test(track part_diagnostics_test SOURCES part_diagnostics_test.cc LINK markerless_track)
 markerless_add_test(track state_corruption_test SOURCES state_corruption_test.cc LINK markerless_track)
 markerless_add_test(track start_poses_test SOURCES start_poses_test.cc LINK markerless_track)

@@ -1105,6 +1105,51 @@ FrameEstimate AnnealedParticleFilter::Track(const FrameObservations& observation
   return estimate;
 }
 
+PoseRefinement AnnealedParticleFilter::AnnealAndSearch(
+    const FrameObservations& observations, PoseRefinement start, int passes, double scale,
+    const std::function<int(int)>& stream_of_pass) {
+  Impl& s = *impl_;
+  PoseRefinement best = std::move(start);
+  for (int pass = 0; pass < passes; ++pass) {
+    Initialise(best.state);
+    s.frame_stddev = scale * s.options.initial_stddev;
+    FrameEstimate annealed;
+    s.Anneal(observations, stream_of_pass(pass), nullptr, &annealed);
+    best.evaluations += annealed.evaluations;
+    if (annealed.energy < best.energy) {
+      best.state = annealed.state;
+      best.energy = annealed.energy;
+    }
+    if (annealed.best_energy < best.energy) {
+      best.state = annealed.best_state;
+      best.energy = annealed.best_energy;
+    }
+  }
+  const Impl::SearchResult refined = s.PatternSearch(observations, best.state, best.energy);
+  best.evaluations += refined.evaluations;
+  if (refined.energy < best.energy) {
+    best.state = refined.state;
+    best.energy = refined.energy;
+  }
+  return best;
+}
+
+PoseRefinement AnnealedParticleFilter::RefinePose(const FrameObservations& observations,
+                                                  const Eigen::VectorXd& state, int anneal_passes,
+                                                  double anneal_scale, int stream_frame) {
+  Impl& s = *impl_;
+  MARKERLESS_CHECK(anneal_passes >= 0 && anneal_scale > 0, "RefinePose: bad passes {} or scale {}",
+                   anneal_passes, anneal_scale);
+  PoseRefinement start;
+  start.state = state;
+  start.energy = s.EnergyOfState(observations, state, nullptr);
+  start.evaluations = 1;
+  const PoseRefinement best = AnnealAndSearch(observations, start, anneal_passes, anneal_scale,
+                                              [&](int pass) { return stream_frame - pass; });
+  Initialise(best.state);
+  return best;
+}
+
 double AnnealedParticleFilter::Evaluate(const FrameObservations& observations,
                                         const Eigen::VectorXd& state, EnergyTerms* terms) const {
   const Impl& s = *impl_;
@@ -1464,24 +1509,11 @@ AutoStartReport AnnealedParticleFilter::InitialiseAuto(const FrameObservations& 
     }
     const double limb_energy = best.energy;
     // Every DOF: annealing passes with a wider P_0, then the pattern search.
-    for (int pass = 0; pass < auto_options.anneal_passes; ++pass) {
-      Initialise(best.state);
-      s.frame_stddev = auto_options.anneal_scale * s.options.initial_stddev;
-      FrameEstimate annealed;
-      s.Anneal(first_frame, stream_frame(sector, 32 + pass), nullptr, &annealed);
-      report.evaluations += annealed.evaluations;
-      if (annealed.energy < best.energy) {
-        best.state = annealed.state;
-        best.energy = annealed.energy;
-      }
-      if (annealed.best_energy < best.energy) {
-        best.state = annealed.best_state;
-        best.energy = annealed.best_energy;
-      }
-    }
-    const Impl::SearchResult refined = s.PatternSearch(first_frame, best.state, best.energy);
+    const PoseRefinement refined = AnnealAndSearch(
+        first_frame, PoseRefinement{best.state, best.energy, 0}, auto_options.anneal_passes,
+        auto_options.anneal_scale, [&](int pass) { return stream_frame(sector, 32 + pass); });
     report.evaluations += refined.evaluations;
-    if (refined.energy < best.energy) best = Impl::SearchResult{refined.state, refined.energy, 0};
+    best = Impl::SearchResult{refined.state, refined.energy, 0};
     spdlog::debug("first pose search, heading sector {}: energy {:.4f} after the torso, {:.4f} "
                   "after the limbs, {:.4f} at the end",
                   sector, torso_energy, limb_energy, best.energy);

@@ -94,6 +94,7 @@
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -283,6 +284,13 @@ struct AutoStartOptions {
   bool Check(std::string* why = nullptr) const;
 };
 
+// What RefinePose found.
+struct PoseRefinement {
+  Eigen::VectorXd state;
+  double energy = 0;      // E(state)
+  int evaluations = 0;
+};
+
 // What InitialiseAuto found.
 struct AutoStartReport {
   Eigen::VectorXd state;
@@ -330,6 +338,14 @@ class AnnealedParticleFilter {
   AutoStartReport InitialiseAuto(const FrameObservations& first_frame,
                                  const Eigen::Vector3d& world_up,
                                  const AutoStartOptions& options = {});
+  // Local refinement of a pose on one frame, e.g. of the same person's pose for a body of other
+  // proportions (track/body_fit.h): `anneal_passes` annealing passes (M layers each) from
+  // `state` with first-layer stddev anneal_scale P_0, keeping the lowest-energy state seen, then
+  // the pattern search (AnnealingOptions::refine). Random draws come from stream frame
+  // `stream_frame` (use values no tracked frame has, e.g. negative ones below -100000), so the
+  // same call gives the same result. Leaves the filter Initialise'd at the result.
+  PoseRefinement RefinePose(const FrameObservations& observations, const Eigen::VectorXd& state,
+                            int anneal_passes, double anneal_scale, int stream_frame);
   // One frame: temporal model, M annealing layers, estimate. Deterministic for any thread count
   // (given the same sequence of calls). Unusable views are skipped with a logged warning;
   // InvalidInputError when none is usable or before Initialise.
@@ -342,6 +358,13 @@ class AnnealedParticleFilter {
   const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& particles() const;
 
  private:
+  // From `start` (state, energy): `passes` annealing passes (P_0 x scale, stream frame
+  // stream_of_pass(pass)) keeping the lowest energy seen, then the pattern search.
+  // RefinePose and InitialiseAuto share it. Leaves the particles at the last pass.
+  PoseRefinement AnnealAndSearch(const FrameObservations& observations, PoseRefinement start,
+                                 int passes, double scale,
+                                 const std::function<int(int)>& stream_of_pass);
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
