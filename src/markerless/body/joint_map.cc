@@ -1,8 +1,13 @@
 #include "markerless/body/joint_map.h"
 
+#include <fmt/format.h>
+
+#include <array>
 #include <cassert>
+#include <vector>
 
 #include "markerless/util/error.h"
+#include "markerless/util/require.h"
 
 namespace markerless {
 
@@ -14,39 +19,40 @@ struct JointNameRow {
   const char* cmu_asf;
   const char* cmu_bvh;
   const char* makehuman_cmu;
+  const char* mixamo;      // Mixamo / Unity humanoid rigs (often "mixamorig:" in front); "" = none
   const char* alias;
 };
 
 constexpr JointNameRow kJointNameTable[] = {
-    {"humanoid_root", "root", "Hips", "Hips", "HumanoidRoot"},
-    {"l_hip", "lfemur", "LeftHip", "LeftUpLeg", ""},
-    {"l_knee", "ltibia", "LeftKnee", "LeftLeg", ""},
-    {"l_ankle", "lfoot", "LeftAnkle", "LeftFoot", "l_talocrural"},
-    {"l_metatarsal", "ltoes", "LeftToe", "LeftToeBase", "l_metatarsophalangeal_2"},
-    {"r_hip", "rfemur", "RightHip", "RightUpLeg", ""},
-    {"r_knee", "rtibia", "RightKnee", "RightLeg", ""},
-    {"r_ankle", "rfoot", "RightAnkle", "RightFoot", "r_talocrural"},
-    {"r_metatarsal", "rtoes", "RightToe", "RightToeBase", "r_metatarsophalangeal_2"},
-    {"vl5", "lowerback", "lowerback", "LowerBack", ""},
-    {"vl1", "upperback", "Chest", "Spine", ""},
-    {"vt6", "thorax", "Chest2", "Spine1", ""},
-    {"vc7", "lowerneck", "lowerneck", "Neck", ""},
-    {"vc4", "upperneck", "Neck", "Neck1", ""},
-    {"skullbase", "head", "Head", "Head", ""},
-    {"l_sternoclavicular", "lclavicle", "LeftCollar", "LeftShoulder", ""},
-    {"l_shoulder", "lhumerus", "LeftShoulder", "LeftArm", ""},
-    {"l_elbow", "lradius", "LeftElbow", "LeftForeArm", ""},
-    {"l_wrist", "lwrist", "LeftWrist", "LeftHand", "l_radiocarpal"},
-    {"l_midcarpal_3", "lhand", "lhand", "LeftFingerBase", ""},
-    {"l_metacarpophalangeal_3", "lfingers", "LFingers", "LeftHandFinger1", ""},
-    {"l_carpometacarpal_1", "lthumb", "LThumb", "LThumb", ""},
-    {"r_sternoclavicular", "rclavicle", "RightCollar", "RightShoulder", ""},
-    {"r_shoulder", "rhumerus", "RightShoulder", "RightArm", ""},
-    {"r_elbow", "rradius", "RightElbow", "RightForeArm", ""},
-    {"r_wrist", "rwrist", "RightWrist", "RightHand", "r_radiocarpal"},
-    {"r_midcarpal_3", "rhand", "rhand", "RightFingerBase", ""},
-    {"r_metacarpophalangeal_3", "rfingers", "RFingers", "RightHandFinger1", ""},
-    {"r_carpometacarpal_1", "rthumb", "RThumb", "RThumb", ""},
+    {"humanoid_root", "root", "Hips", "Hips", "Hips", "HumanoidRoot"},
+    {"l_hip", "lfemur", "LeftHip", "LeftUpLeg", "LeftUpLeg", ""},
+    {"l_knee", "ltibia", "LeftKnee", "LeftLeg", "LeftLeg", ""},
+    {"l_ankle", "lfoot", "LeftAnkle", "LeftFoot", "LeftFoot", "l_talocrural"},
+    {"l_metatarsal", "ltoes", "LeftToe", "LeftToeBase", "LeftToeBase", "l_metatarsophalangeal_2"},
+    {"r_hip", "rfemur", "RightHip", "RightUpLeg", "RightUpLeg", ""},
+    {"r_knee", "rtibia", "RightKnee", "RightLeg", "RightLeg", ""},
+    {"r_ankle", "rfoot", "RightAnkle", "RightFoot", "RightFoot", "r_talocrural"},
+    {"r_metatarsal", "rtoes", "RightToe", "RightToeBase", "RightToeBase", "r_metatarsophalangeal_2"},
+    {"vl5", "lowerback", "lowerback", "LowerBack", "Spine", ""},
+    {"vl1", "upperback", "Chest", "Spine", "Spine1", ""},
+    {"vt6", "thorax", "Chest2", "Spine1", "Spine2", ""},
+    {"vc7", "lowerneck", "lowerneck", "Neck", "Neck", ""},
+    {"vc4", "upperneck", "Neck", "Neck1", "", ""},
+    {"skullbase", "head", "Head", "Head", "Head", ""},
+    {"l_sternoclavicular", "lclavicle", "LeftCollar", "LeftShoulder", "LeftShoulder", ""},
+    {"l_shoulder", "lhumerus", "LeftShoulder", "LeftArm", "LeftArm", ""},
+    {"l_elbow", "lradius", "LeftElbow", "LeftForeArm", "LeftForeArm", ""},
+    {"l_wrist", "lwrist", "LeftWrist", "LeftHand", "LeftHand", "l_radiocarpal"},
+    {"l_midcarpal_3", "lhand", "lhand", "LeftFingerBase", "", ""},
+    {"l_metacarpophalangeal_3", "lfingers", "LFingers", "LeftHandFinger1", "LeftHandMiddle1", ""},
+    {"l_carpometacarpal_1", "lthumb", "LThumb", "LThumb", "LeftHandThumb1", ""},
+    {"r_sternoclavicular", "rclavicle", "RightCollar", "RightShoulder", "RightShoulder", ""},
+    {"r_shoulder", "rhumerus", "RightShoulder", "RightArm", "RightArm", ""},
+    {"r_elbow", "rradius", "RightElbow", "RightForeArm", "RightForeArm", ""},
+    {"r_wrist", "rwrist", "RightWrist", "RightHand", "RightHand", "r_radiocarpal"},
+    {"r_midcarpal_3", "rhand", "rhand", "RightFingerBase", "", ""},
+    {"r_metacarpophalangeal_3", "rfingers", "RFingers", "RightHandFinger1", "RightHandMiddle1", ""},
+    {"r_carpometacarpal_1", "rthumb", "RThumb", "RThumb", "RightHandThumb1", ""},
 };
 
 constexpr int kMinNamesForDetection = 6;
@@ -57,23 +63,40 @@ const JointNameRow* FindRow(std::string_view hanim_name) {
   return nullptr;
 }
 
+// The joint called `name`, or else the one whose name ends in ":" + name or "|" + name (a
+// namespace or a path in front, as exporters write them: "mixamorig:Hips", "Armature|Hips").
+std::optional<int> FindJointNamed(const Skeleton& skeleton, std::string_view name) {
+  if (name.empty()) return std::nullopt;
+  if (std::optional<int> joint = skeleton.FindJoint(name)) return joint;
+  for (int j = 0; j < skeleton.NumJoints(); ++j) {
+    const std::string& full = skeleton.joint(j).name;
+    if (full.size() > name.size() &&
+        full.compare(full.size() - name.size(), name.size(), name) == 0) {
+      const char before = full[full.size() - name.size() - 1];
+      if (before == ':' || before == '|') return j;
+    }
+  }
+  return std::nullopt;
+}
+
 // The joint of a row in a skeleton following `naming` (tries the alias for H-Anim).
 std::optional<int> FindRowJoint(const Skeleton& skeleton, const JointNameRow& row,
                                 JointNaming naming) {
   switch (naming) {
-    case JointNaming::kCmuAsf: return skeleton.FindJoint(row.cmu_asf);
-    case JointNaming::kCmuBvh: return skeleton.FindJoint(row.cmu_bvh);
-    case JointNaming::kMakeHumanCmu: return skeleton.FindJoint(row.makehuman_cmu);
+    case JointNaming::kCmuAsf: return FindJointNamed(skeleton, row.cmu_asf);
+    case JointNaming::kCmuBvh: return FindJointNamed(skeleton, row.cmu_bvh);
+    case JointNaming::kMakeHumanCmu: return FindJointNamed(skeleton, row.makehuman_cmu);
+    case JointNaming::kMixamo: return FindJointNamed(skeleton, row.mixamo);
     case JointNaming::kHAnim:
-      if (std::optional<int> joint = skeleton.FindJoint(row.hanim)) return joint;
-      if (row.alias[0] != '\0') return skeleton.FindJoint(row.alias);
-      return std::nullopt;
+      if (std::optional<int> joint = FindJointNamed(skeleton, row.hanim)) return joint;
+      return FindJointNamed(skeleton, row.alias);
   }
   return std::nullopt;
 }
 
 constexpr JointNaming kAllNamings[] = {JointNaming::kCmuAsf, JointNaming::kCmuBvh,
-                                       JointNaming::kMakeHumanCmu, JointNaming::kHAnim};
+                                       JointNaming::kMakeHumanCmu, JointNaming::kMixamo,
+                                       JointNaming::kHAnim};
 
 }  // namespace
 
@@ -82,6 +105,7 @@ const char* JointNamingName(JointNaming naming) {
     case JointNaming::kCmuAsf: return "cmu_asf";
     case JointNaming::kCmuBvh: return "cmu_bvh";
     case JointNaming::kMakeHumanCmu: return "makehuman_cmu";
+    case JointNaming::kMixamo: return "mixamo";
     case JointNaming::kHAnim: return "hanim";
   }
   return "unknown";
@@ -132,9 +156,84 @@ std::optional<std::string> ConventionJointName(std::string_view hanim_name, Join
     case JointNaming::kCmuAsf: return std::string(row->cmu_asf);
     case JointNaming::kCmuBvh: return std::string(row->cmu_bvh);
     case JointNaming::kMakeHumanCmu: return std::string(row->makehuman_cmu);
+    case JointNaming::kMixamo:
+      if (row->mixamo[0] == '\0') return std::nullopt;
+      return std::string(row->mixamo);
     case JointNaming::kHAnim: return std::string(row->hanim);
   }
   return std::nullopt;
+}
+
+bool IsCanonicalJointName(std::string_view hanim_name) { return FindRow(hanim_name) != nullptr; }
+
+Skeleton RenameJointsToCanonical(const Skeleton& skeleton, const JointNameMap& map,
+                                 const std::string& map_name) {
+  std::vector<std::string> names(skeleton.NumJoints());
+  for (int j = 0; j < skeleton.NumJoints(); ++j) names[j] = skeleton.joint(j).name;
+  for (const auto& [canonical, rig_joint] : map) {
+    MARKERLESS_REQUIRE(IsCanonicalJointName(canonical),
+                       "{}: '{}' is not a joint name of the table (H-Anim names such as "
+                       "humanoid_root, l_hip, l_knee, l_ankle, vl1, vc7, skullbase, l_shoulder, "
+                       "l_elbow, l_wrist; body/joint_map.h)",
+                       map_name, canonical);
+    const std::optional<int> joint = FindJointNamed(skeleton, rig_joint);
+    if (!joint) {
+      std::string available;
+      for (const std::string& name : names) available += (available.empty() ? "" : ", ") + name;
+      MARKERLESS_THROW(InvalidInputError, "{}: the rig has no joint '{}' (for {}); its joints: {}",
+                       map_name, rig_joint, canonical, available);
+    }
+    MARKERLESS_REQUIRE(names[*joint] == skeleton.joint(*joint).name,
+                       "{}: rig joint '{}' is mapped twice ({} and {})", map_name, rig_joint,
+                       names[*joint], canonical);
+    names[*joint] = canonical;
+  }
+  Skeleton renamed;
+  for (int j = 0; j < skeleton.NumJoints(); ++j) {
+    Joint joint = skeleton.joint(j);
+    joint.name = names[j];
+    for (int k = 0; k < j; ++k)
+      MARKERLESS_REQUIRE(names[k] != names[j], "{}: two joints would be called '{}'", map_name,
+                         names[j]);
+    renamed.AddJoint(std::move(joint));
+  }
+  return renamed;
+}
+
+std::string JointNamingProblem(const Skeleton& skeleton) {
+  // The convention that names the most, and which of the joints a body needs it lacks.
+  constexpr std::array<const char*, 13> kNeeded = {
+      "humanoid_root", "l_hip",      "l_knee",  "l_ankle", "r_hip",      "r_knee",  "r_ankle",
+      "skullbase",     "l_shoulder", "l_elbow", "l_wrist", "r_shoulder", "r_elbow"};
+  JointNaming best = JointNaming::kHAnim;
+  int best_count = -1;
+  for (JointNaming naming : kAllNamings) {
+    int count = 0;
+    for (const JointNameRow& row : kJointNameTable)
+      if (FindRowJoint(skeleton, row, naming)) ++count;
+    if (count > best_count) {
+      best_count = count;
+      best = naming;
+    }
+  }
+  std::string missing;
+  for (const char* name : kNeeded)
+    if (!FindRowJoint(skeleton, *FindRow(name), best))
+      missing += fmt::format("{}{} ({})", missing.empty() ? "" : ", ", name,
+                             ConventionJointName(name, best).value_or("no name there"));
+  std::string joints;
+  for (int j = 0; j < skeleton.NumJoints() && j < 60; ++j)
+    joints += (j ? ", " : "") + skeleton.joint(j).name;
+  if (skeleton.NumJoints() > 60) joints += ", ...";
+  return fmt::format(
+      "its joint names follow none of the known conventions (CMU ASF, CMU BVH, MakeHuman, "
+      "Mixamo, H-Anim; a prefix such as 'mixamorig:' is ignored): the closest, {}, names {} of "
+      "the table's joints and lacks {}. Its joints: {}. Write a joint map, a JSON file "
+      "{{\"humanoid_root\": \"<your pelvis bone>\", \"l_hip\": \"<left thigh bone>\", ...}} "
+      "naming at least the joints above (H-Anim names; body/joint_map.h lists them), and pass "
+      "--joint-map FILE",
+      JointNamingName(best), best_count, missing.empty() ? "none of the main ones" : missing,
+      joints);
 }
 
 // --- HumanEva evaluation joints ---------------------------------------------------------------

@@ -5,6 +5,9 @@
 // in each. The canonical name of a row is its H-Anim (ISO/IEC 19774) joint name.
 //
 //   canonical (H-Anim)      CMU ASF    CMU BVH       MakeHuman cmu_mb   H-Anim alias
+//   (a fifth column, Mixamo / Unity humanoid rigs: Hips, LeftUpLeg, LeftLeg, LeftFoot, LeftToeBase,
+//   Spine (vl5), Spine1 (vl1), Spine2 (vt6), Neck (vc7), Head, LeftShoulder (clavicle), LeftArm,
+//   LeftForeArm, LeftHand, LeftHandMiddle1, LeftHandThumb1; no vc4 or midcarpal)
 //   humanoid_root           root       Hips          Hips               HumanoidRoot
 //   l_hip                   lfemur     LeftHip       LeftUpLeg
 //   l_knee                  ltibia     LeftKnee      LeftLeg
@@ -26,7 +29,8 @@
 //   (and the r_ rows: rfemur/RightHip/RightUpLeg, ..., rthumb/RThumb/RThumb)
 //
 // The CMU pelvis bones (lhipjoint, LHipJoint; root to hip) have no H-Anim joint and no row.
-// Names are case-sensitive. Note "LeftShoulder" is the clavicle in cmu_mb but the humerus in CMU
+// Names are case-sensitive; a joint also matches when its name ends in ':' or '|' + the table's
+// name (exporters' namespaces and paths: "mixamorig:Hips", "Armature|Hips"). Note "LeftShoulder" is the clavicle in cmu_mb but the humerus in CMU
 // BVH: a name is only mapped through the convention detected for the whole skeleton. H-Anim
 // names are those of H-Anim 1.1 where the brief's canonical names come from (l_ankle, l_wrist);
 // a skeleton may use the H-Anim 2.0 alias instead.
@@ -38,15 +42,17 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "markerless/body/kinematics.h"
 #include "markerless/body/skeleton.h"
 
 namespace markerless {
 
-enum class JointNaming { kCmuAsf, kCmuBvh, kMakeHumanCmu, kHAnim };
+enum class JointNaming { kCmuAsf, kCmuBvh, kMakeHumanCmu, kMixamo, kHAnim };
 
-// "cmu_asf", "cmu_bvh", "makehuman_cmu", "hanim".
+// "cmu_asf", "cmu_bvh", "makehuman_cmu", "mixamo", "hanim".
 const char* JointNamingName(JointNaming naming);
 
 // Which convention a skeleton's names follow: the column of the table that names the most of its
@@ -65,6 +71,24 @@ std::optional<std::string> CanonicalJointName(const Skeleton& skeleton, int join
 // The name a canonical joint has in a convention, e.g. ("l_shoulder", kCmuBvh) -> "LeftShoulder";
 // nullopt for a name that is not in the table.
 std::optional<std::string> ConventionJointName(std::string_view hanim_name, JointNaming naming);
+
+// Whether a name is a canonical (H-Anim) name of the table (or its H-Anim 2.0 alias).
+bool IsCanonicalJointName(std::string_view hanim_name);
+
+// A joint map: (canonical H-Anim name, the rig's joint name) pairs, e.g. read from a user's
+// --joint-map file (io/joint_map_file.h), for rigs whose names follow no known convention.
+using JointNameMap = std::vector<std::pair<std::string, std::string>>;
+
+// The skeleton with each mapped rig joint renamed to its canonical name (then detected as H-Anim;
+// the other joints keep their names). InvalidInputError, naming map_name, for a name that is
+// not canonical, a rig joint that does not exist (listing the rig's joints) or is mapped twice,
+// or two joints that would share a name.
+Skeleton RenameJointsToCanonical(const Skeleton& skeleton, const JointNameMap& map,
+                                 const std::string& map_name);
+
+// For a skeleton whose naming is not detected: a message for a person naming the closest
+// convention, the main joints it lacks there, the skeleton's joints and how to write a joint map.
+std::string JointNamingProblem(const Skeleton& skeleton);
 
 // --- HumanEva evaluation joints ---------------------------------------------------------------
 

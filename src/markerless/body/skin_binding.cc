@@ -12,6 +12,7 @@
 #include "markerless/body/mesh_normals.h"
 #include "markerless/geometry/rotation.h"
 #include "markerless/util/error.h"
+#include "markerless/util/require.h"
 
 namespace markerless {
 
@@ -131,12 +132,13 @@ BodyModel BindSkinToSkeleton(const BodyModel& source, const Skeleton& target,
   MARKERLESS_CHECK(problem.empty(), "SkinBindingOptions: {}", problem);
   source.Validate();
   const Skeleton& ss = source.skeleton;
-  MARKERLESS_CHECK(DetectJointNaming(ss).has_value(),
-                   "BindSkinToSkeleton: the joint names of source body '{}' follow no known "
-                   "convention (joint_map.h)", source.name);
-  MARKERLESS_CHECK(DetectJointNaming(target).has_value(),
-                   "BindSkinToSkeleton: the target skeleton's joint names follow no known "
-                   "convention (joint_map.h)");
+  // What a person brought (a rigged character, a skeleton file): their names decide, so say
+  // what is missing and how to map it.
+  MARKERLESS_REQUIRE(DetectJointNaming(ss).has_value(), "the rig of skin '{}' cannot be placed on "
+                     "the skeleton: {}", source.name, JointNamingProblem(ss));
+  MARKERLESS_REQUIRE(DetectJointNaming(target).has_value(),
+                     "the skeleton to bind skin '{}' to cannot be used: {}", source.name,
+                     JointNamingProblem(target));
   const int ns = ss.NumJoints();
 
   // Source joint -> target joint by canonical name.

@@ -32,6 +32,7 @@ int RunBody(int argc, char** argv) {
                  "Metres per unit of a BVH skeleton (0: detect)")
       ->capture_default_str();
   AddLayoutFlags(&app, &options.source.layout);
+  AddJointMapFlag(&app, &options.source.joint_map);
   AddOutFlag(&app, &options.out, "Output body file (.glb or .gltf)");
   AddOverwriteFlag(&app, &options.overwrite, "the body file");
   MARKERLESS_PARSE_FLAGS(app, argc, argv);

@@ -95,6 +95,13 @@ void AddAutoStartFlags(CLI::App* app, AutoStartOptions* start) {
       ->capture_default_str();
 }
 
+void AddJointMapFlag(CLI::App* app, std::filesystem::path* joint_map) {
+  app->add_option("--joint-map", *joint_map,
+                  "A rigged character as the skin whose bone names follow no known convention "
+                  "(CMU, MakeHuman, Mixamo, H-Anim): a JSON file {\"l_hip\": \"<its bone>\", "
+                  "...} naming its bones by H-Anim joint (README)");
+}
+
 void AddBodyFitFlags(CLI::App* app, BodyFitSettings* settings) {
   app->add_option("--skin", settings->skin,
                   "Body fit: the template's skin, procedural | cylinders | "

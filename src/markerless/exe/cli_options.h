@@ -63,6 +63,9 @@ void AddRobustnessFlags(CLI::App* app, AnnealingOptions* annealing);
 // --start-headings, --start-limb-rounds, --start-passes, --start-candidates (--init auto).
 void AddAutoStartFlags(CLI::App* app, AutoStartOptions* start);
 
+// --joint-map FILE: the joint map of a rigged character used as a skin (io/joint_map_file.h).
+void AddJointMapFlag(CLI::App* app, std::filesystem::path* joint_map);
+
 // The body-fit flags `fit-body` and `track --body auto` share (pipeline/body_fit_pipeline.h):
 // --skin SPEC, --fit-frames K, --fit-span S, --fit-sweeps K into *settings (the template
 // skeleton is --skeleton, added by each command).

@@ -28,6 +28,7 @@ int RunFitBody(int argc, char** argv) {
                  "Template skeleton: humanoid | S.asf | M.bvh")
       ->capture_default_str();
   AddBodyFitFlags(&app, &options.settings);
+  AddJointMapFlag(&app, &options.settings.joint_map);
   app.add_option("--makehuman-dir", options.makehuman_dir,
                  "MakeHuman assets for --skin makehuman (default: <shared data>/makehuman)");
   app.add_option("--masks", options.masks,

@@ -68,6 +68,7 @@ int RunTrack(int argc, char** argv) {
                  "Skeleton for a built-in skin instead of the capture's, or the template of "
                  "--body auto: humanoid | S.asf | M.bvh");
   AddBodyFitFlags(&app, &options.body_fit);
+  AddJointMapFlag(&app, &options.joint_map);
   app.add_option("--makehuman-dir", options.makehuman_dir,
                  "MakeHuman assets for --body makehuman (default: <shared data>/makehuman)");
   app.add_option("--masks", options.masks,

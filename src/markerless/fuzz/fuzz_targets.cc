@@ -21,6 +21,7 @@
 #include "markerless/io/bvh.h"
 #include "markerless/io/calibration_io.h"
 #include "markerless/io/capture.h"
+#include "markerless/io/joint_map_file.h"
 #include "markerless/io/makehuman.h"
 #include "markerless/io/mesh_io.h"
 #include "markerless/io/motion_io.h"
@@ -192,6 +193,13 @@ const std::vector<FuzzTarget>& FuzzTargets() {
        [](std::span<const std::uint8_t> data) {
          const auto path = WriteInput("joints.csv", Text(data));
          Guarded([&] { ReadGroundTruthJoints(path); });
+       }},
+      {"joint_map", "joint map files of rigged characters, then applied to the humanoid (ParseJointMap, RenameJointsToCanonical)",
+       [](std::span<const std::uint8_t> data) {
+         Guarded([&] {
+           const JointNameMap map = ParseJointMap(Text(data), "fuzz_map.json");
+           RenameJointsToCanonical(MakeSampleHumanoid(), map, "fuzz_map.json");
+         });
        }},
       {"trc", "TRC marker trajectories (ParseTrc)",
        [](std::span<const std::uint8_t> data) {

@@ -4,6 +4,7 @@ markerless_add_library(io
   SOURCES
     text_reader.cc
     json_reader.cc
+    joint_map_file.cc
     asf_amc.cc
     bvh.cc
     motion_io.cc
@@ -27,6 +28,8 @@ markerless_add_test(io bvh_test SOURCES bvh_test.cc LINK markerless_io)
 markerless_add_test(io motion_io_test SOURCES motion_io_test.cc LINK markerless_io)
 markerless_add_test(io asf_amc_test SOURCES asf_amc_test.cc LINK markerless_io)
 markerless_add_test(io makehuman_test SOURCES makehuman_test.cc LINK markerless_io)
+markerless_add_test(io joint_map_file_test SOURCES joint_map_file_test.cc LINK markerless_io markerless_body)
+markerless_add_test(io rigged_skin_test SOURCES rigged_skin_test.cc LINK markerless_io nlohmann_json::nlohmann_json)
 markerless_add_test(io trc_test SOURCES trc_test.cc LINK markerless_io)
 markerless_add_test(io toml_reader_test SOURCES toml_reader_test.cc LINK markerless_io)
 markerless_add_test(io calibration_io_test SOURCES calibration_io_test.cc LINK markerless_io opencv::calib3d opencv::core)

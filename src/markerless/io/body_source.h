@@ -6,8 +6,11 @@
 //   "makehuman[:PROXY]"     the MakeHuman CC0 body (PROXY: proxy741, male1591, female1605; none =
 //                           the 13380-vertex base mesh), bound to the skeleton (skin_binding.h)
 //   PATH                    a mesh file (glTF/GLB, FBX, COLLADA, OBJ) or a Markerless body file:
-//                           bound to the skeleton by its bones when it has a skin, else weighted
-//                           by distance to the skeleton's bones (it must then already be in the
+//                           bound to the skeleton by its bones when it has a skin (a rigged
+//                           character: its joints found by name, body/joint_map.h, e.g. CMU,
+//                           MakeHuman, Mixamo "mixamorig:*" or H-Anim names, or by the joint map
+//                           file options.joint_map, io/joint_map_file.h), else weighted by
+//                           distance to the skeleton's bones (it must then already be in the
 //                           skeleton's rest pose, frame and units).
 // Skeleton specs: "humanoid" (MakeSampleHumanoid), PATH.asf, PATH.bvh.
 #pragma once
@@ -24,6 +27,7 @@ struct BodySourceOptions {
   std::filesystem::path makehuman_dir;  // folder of the MakeHuman assets (for "makehuman" specs)
   TrackingLayoutOptions layout;         // the tracking DOF layout stored in the body
   double bvh_metres_per_unit = 0.0;     // BVH skeleton unit; 0: detect
+  std::filesystem::path joint_map;      // a rigged mesh skin's joint map file ("" = by name)
 };
 
 // The skeleton named by a skeleton spec (see above).

@@ -55,7 +55,9 @@ bool BodyFitSettings::Check(std::string* why) const {
   return fit.Check(why);
 }
 
-BodyModel BuildTemplateBody(const BodyFitSettings& settings, const BodySourceOptions& source) {
+BodyModel BuildTemplateBody(const BodyFitSettings& settings, const BodySourceOptions& options) {
+  BodySourceOptions source = options;
+  if (!settings.joint_map.empty()) source.joint_map = settings.joint_map;
   const Skeleton skeleton = LoadSkeletonSpec(settings.skeleton, source);
   try {
     MeasureSkeleton(skeleton);

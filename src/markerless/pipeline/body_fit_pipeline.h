@@ -32,13 +32,15 @@ namespace markerless {
 struct BodyFitSettings {
   std::string skeleton = "humanoid";   // template skeleton spec: humanoid | S.asf | M.bvh
   std::string skin = "procedural";     // skin spec: procedural | cylinders | makehuman[:PROXY] | FILE
+  std::filesystem::path joint_map;     // a rigged FILE skin's joint map ("" = by name)
   double span_s = 1.0;                 // the fit frames spread over this many seconds (> 0)
   BodyFitOptions fit;                  // frames, steps, sweeps, factor ranges, the first pose search
 
   bool Check(std::string* why = nullptr) const;
 };
 
-// The template: `skin` built on `skeleton` with the tracking layout of source.layout.
+// The template: `skin` built on `skeleton` with the tracking layout of source.layout (and the
+// settings' joint map for a rigged skin).
 BodyModel BuildTemplateBody(const BodyFitSettings& settings, const BodySourceOptions& source);
 
 // FitBody on capture frames first..last with the masks of `masks` at the tracking resolution of

@@ -169,7 +169,8 @@ BodyModel LoadTrackingBody(const TrackingPipelineOptions& options, const Capture
     body.Validate();
     return body;
   }
-  const BodySourceOptions source = MakeBodySourceOptions(options.layout, options.makehuman_dir);
+  BodySourceOptions source = MakeBodySourceOptions(options.layout, options.makehuman_dir);
+  source.joint_map = options.joint_map;
   Skeleton skeleton;
   std::string skeleton_source;
   const fs::path truth_body = capture.dir() / kGroundTruthBody;
@@ -244,6 +245,7 @@ TrackingPipelineSummary RunTrackingPipeline(
     if (body_spec != "auto") return LoadTrackingBody(options, capture, &result.body);
     BodyFitSettings settings = options.body_fit;
     if (!options.skeleton.empty()) settings.skeleton = options.skeleton;
+    if (!options.joint_map.empty()) settings.joint_map = options.joint_map;
     const BodyModel template_body =
         BuildTemplateBody(settings, MakeBodySourceOptions(options.layout, options.makehuman_dir));
     AnnealingOptions fit_annealing = options.annealing;

@@ -71,6 +71,7 @@ struct TrackingPipelineOptions {
                                       // or auto's template ("" = humanoid)
   BodyFitSettings body_fit;           // body auto: skin, fit frames and search
   std::filesystem::path makehuman_dir;  // MakeHuman assets ("" = <shared data>/makehuman)
+  std::filesystem::path joint_map;    // a rigged mesh skin's joint map (io/joint_map_file.h)
   // Tracking layout of a built-in body: the 25 DOF plus the mid-spine (28; on the CMU boxing take
   // the rigid torso could not follow the shoulders' twist: 130 -> 74 mm over its first 2 s, and
   // the walk 16_24 is unchanged, README).
