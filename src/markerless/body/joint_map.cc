@@ -228,10 +228,10 @@ std::string JointNamingProblem(const Skeleton& skeleton) {
   return fmt::format(
       "its joint names follow none of the known conventions (CMU ASF, CMU BVH, MakeHuman, "
       "Mixamo, H-Anim; a prefix such as 'mixamorig:' is ignored): the closest, {}, names {} of "
-      "the table's joints and lacks {}. Its joints: {}. Write a joint map, a JSON file "
-      "{{\"humanoid_root\": \"<your pelvis bone>\", \"l_hip\": \"<left thigh bone>\", ...}} "
-      "naming at least the joints above (H-Anim names; body/joint_map.h lists them), and pass "
-      "--joint-map FILE",
+      "the table's joints and lacks {}. Its joints: {}. For a rigged mesh skin, write a joint map, a "
+      "JSON file {{\"humanoid_root\": \"<your pelvis bone>\", \"l_hip\": \"<left thigh bone>\", "
+      "...}} naming at least the joints above (H-Anim names; body/joint_map.h lists them), and "
+      "pass --joint-map FILE; a skeleton file needs the names of one of those conventions",
       JointNamingName(best), best_count, missing.empty() ? "none of the main ones" : missing,
       joints);
 }
@@ -276,16 +276,14 @@ const char* EvalJointName(EvalJoint joint) {
 
 EvalJointSet MakeEvalJointSet(const Skeleton& skeleton) {
   const std::optional<JointNaming> naming = DetectJointNaming(skeleton);
-  MARKERLESS_CHECK(naming.has_value(),
-                   "the skeleton's joint names (first '{}') follow no known convention (CMU ASF, "
-                   "CMU BVH, MakeHuman cmu_mb, H-Anim)",
-                   skeleton.NumJoints() > 0 ? skeleton.joint(0).name : std::string());
+  MARKERLESS_REQUIRE(naming.has_value(), "the skeleton's evaluation joints cannot be found: {}",
+                     JointNamingProblem(skeleton));
   EvalJointSet set;
   for (int i = 0; i < kNumEvalJoints; ++i) {
     const EvalJointRow& row = kEvalJointTable[i];
     std::optional<int> joint = FindJointByCanonicalName(skeleton, row.canonical);
     if (!joint && row.fallback) joint = FindJointByCanonicalName(skeleton, row.fallback);
-    MARKERLESS_CHECK(joint.has_value(),
+    MARKERLESS_REQUIRE(joint.has_value(),
                      "the skeleton has no joint for evaluation joint '{}' (needs '{}' = '{}' in "
                      "the {} convention)",
                      row.name, row.canonical,

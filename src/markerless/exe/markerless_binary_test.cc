@@ -78,7 +78,7 @@ TEST(MarkerlessBinary, BadInputsGetDocumentedExitCodesAndMessagesForPeople) {
   WriteText(dir / "not_a_folder", "a file\n");
   WriteText(dir / "stick.bvh",
             "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 3 Xposition Yposition Zposition\n"
-            "  End Site\n  {\n    OFFSET 0 10 0\n  }\n}\nMOTION\nFrames: 1\nFrame Time: 0.01\n0 0 0\n");
+            "  End Site\n  {\n    OFFSET 0 170 0\n  }\n}\nMOTION\nFrames: 1\nFrame Time: 0.01\n0 0 0\n");
   fs::create_directories(dir / "empty_result");
   // An output that exists: without --overwrite it must survive untouched.
   fs::create_directories(dir / "existing");

@@ -62,8 +62,9 @@ int RunTrack(int argc, char** argv) {
               "Tracker body; a built-in skin is built on the capture's ground-truth skeleton "
               "(ground_truth/body.glb, else the ground-truth motion) or on --skeleton; auto: "
               "the subject's proportions fitted to the first frames' silhouettes (--skeleton "
-              "the template, default humanoid; --skin its skin). Default: procedural on the "
-              "ground-truth skeleton when the capture has one, else auto");
+              "the template, default humanoid; --skin its skin). Default: procedural on "
+              "--skeleton, else on the ground-truth skeleton when the capture has one, else "
+              "auto");
   app.add_option("--skeleton", options.skeleton,
                  "Skeleton for a built-in skin instead of the capture's, or the template of "
                  "--body auto: humanoid | S.asf | M.bvh");

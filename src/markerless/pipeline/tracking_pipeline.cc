@@ -139,10 +139,11 @@ bool TrackingPipelineOptions::Check(std::string* why) const {
 
 std::string ResolvedBodySpec(const TrackingPipelineOptions& options, const Capture& capture) {
   if (!options.body.empty()) return options.body;
+  if (!options.skeleton.empty()) return "procedural";  // a skeleton given: the built-in skin on it
   if (options.no_ground_truth) return "auto";
   const bool truth_skeleton = fs::exists(capture.dir() / kGroundTruthBody) ||
                               !capture.manifest().ground_truth_motion.empty();
-  return truth_skeleton || !options.skeleton.empty() ? "procedural" : "auto";
+  return truth_skeleton ? "procedural" : "auto";
 }
 
 BodyModel LoadTrackingBody(const TrackingPipelineOptions& options, const Capture& capture,
@@ -233,6 +234,9 @@ TrackingPipelineSummary RunTrackingPipeline(
   MARKERLESS_REQUIRE(!options.no_ground_truth || options.masks != "truth",
                      "--masks truth reads the capture's ground-truth masks, which "
                      "--no-ground-truth forbids; use auto, capture or segment");
+  MARKERLESS_REQUIRE(!options.no_ground_truth || options.init != "truth",
+                     "--init truth needs the capture's ground truth, which --no-ground-truth "
+                     "forbids; use --init auto (the default), standing or a pose file");
   CaptureSegmenterOptions segmenter_options = options.segmenter;
   segmenter_options.threads = options.annealing.threads;
   MaskSource masks(capture, options.masks, segmenter_options);
@@ -278,9 +282,6 @@ TrackingPipelineSummary RunTrackingPipeline(
   // Initial state (all but `standing`, which needs the first frame's observations).
   std::string init = options.init;
   if (init.empty()) init = truth ? "truth" : "auto";
-  MARKERLESS_REQUIRE(!options.no_ground_truth || init != "truth",
-                     "--init truth needs the capture's ground truth, which --no-ground-truth "
-                     "forbids; use --init auto (the default), standing or a pose file");
   std::optional<Eigen::VectorXd> initial_state;
   if (init == "truth") {
     MARKERLESS_REQUIRE(truth.has_value(), "--init truth: capture {} has no ground-truth joints",

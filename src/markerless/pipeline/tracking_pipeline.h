@@ -16,8 +16,8 @@
 // the silhouettes of the first tracked frames (pipeline/body_fit_pipeline.h: the template
 // skeleton --skeleton, default the built-in humanoid, with the skin body_fit.skin); with init
 // auto the fit's pose of the first frame starts the tracking (the fit searched it already).
-// "" (the default): procedural on the ground-truth skeleton when the capture has one and
-// ground truth is read, else auto.
+// "" (the default): procedural on --skeleton when one is given, else on the ground-truth
+// skeleton when the capture has one and ground truth is read, else auto.
 //
 // Initial state of the first tracked frame (pipeline/initial_state.h):
 //   truth     the state fitted to the capture's ground-truth joints of that frame: the layout's
