@@ -8,7 +8,10 @@
 #include <string>
 
 #include "markerless/body/body_proportions.h"
+#include "markerless/image/image_io.h"
 #include "markerless/io/body_file.h"
+#include "markerless/io/capture.h"
+#include "markerless/pipeline/segment_pipeline.h"
 #include "markerless/synth/synth_testing.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
@@ -90,6 +93,35 @@ TEST(BodyFitPipelineTest, WritesABodyAndItsReportReadingNothingOfTheTruth) {
   EXPECT_THROW(RunBodyFitPipeline(bad), Error);
   EXPECT_FALSE(fs::exists(dir / "other.glb"));
   EXPECT_FALSE(fs::exists(dir / "other.json"));
+}
+
+TEST(BodyFitPipelineTest, AFirstFrameSeenByFewerThanTwoCamerasIsNamed) {
+  const fs::path dir = testing::MakeTempDir();
+  const fs::path capture = dir / "capture";
+  fs::copy(testing::SharedTestCapture(), capture, fs::copy_options::recursive);
+  SegmentPipelineOptions segment;
+  segment.capture = capture;
+  segment.segmenter.threads = 1;
+  RunSegmentPipeline(segment);
+  // Frame 2 empty in every camera (the person out of view, or a failed segmentation).
+  const Capture opened = Capture::Open(capture);
+  for (const std::string& camera : opened.rig().Names()) {
+    const fs::path mask = capture / "masks" / camera / "000002.png";
+    ASSERT_TRUE(fs::exists(mask)) << mask;
+    const GrayImage read = ReadImageGray(mask);
+    WritePng(mask, GrayImage(read.width, read.height, 0));
+  }
+  BodyFitPipelineOptions options = SmallOptions(capture, dir / "subject.glb");
+  options.masks = "capture";
+  const std::string message = testing::InvalidInputMessage([&] { RunBodyFitPipeline(options); });
+  EXPECT_NE(message.find("frame 2"), std::string::npos) << message;
+  EXPECT_NE(message.find("0 camera(s)"), std::string::npos) << message;
+  EXPECT_NE(message.find(opened.rig().Names().front()), std::string::npos) << message;
+  EXPECT_FALSE(fs::exists(dir / "subject.glb"));
+  EXPECT_FALSE(fs::exists(dir / "subject.json"));
+  // Starting at frame 3 works.
+  options.frames = "3:6";
+  EXPECT_EQ(RunBodyFitPipeline(options).report.frames.front(), 3);
 }
 
 }  // namespace
