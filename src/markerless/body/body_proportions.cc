@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <optional>
 #include <vector>
 
 #include "markerless/body/joint_map.h"
@@ -14,18 +13,6 @@
 namespace markerless {
 
 namespace {
-
-constexpr int kLeft = 0, kRight = 1;
-
-// Joint index of a canonical joint; InvalidInputError naming it when absent.
-int RequireJoint(const Skeleton& skeleton, const char* canonical) {
-  const std::optional<int> joint = FindJointByCanonicalName(skeleton, canonical);
-  if (!joint)
-    MARKERLESS_THROW(InvalidInputError,
-                     "the skeleton has no joint for '{}' (H-Anim name), which its proportions need",
-                     canonical);
-  return *joint;
-}
 
 // The joints on the path (ancestor, descendant]: the descendant and its ancestors below
 // `ancestor`. InvalidInputError when `ancestor` is not above `descendant`.
@@ -47,11 +34,6 @@ int LowestCommonAncestor(const Skeleton& skeleton, int a, int b) {
     if (above_a[j]) return j;
   MARKERLESS_THROW(InvalidInputError, "joints '{}' and '{}' have no common ancestor",
                    skeleton.joint(a).name, skeleton.joint(b).name);
-}
-
-int ThoraxJoint(const Skeleton& skeleton) {
-  if (const std::optional<int> j = FindJointByCanonicalName(skeleton, "vc7")) return *j;
-  return RequireJoint(skeleton, "vc4");
 }
 
 }  // namespace
@@ -108,15 +90,13 @@ std::string BodyProportions::Check() const {
 Skeleton ScaleSkeleton(const Skeleton& skeleton, const BodyProportions& proportions) {
   if (const std::string why = proportions.Check(); !why.empty())
     MARKERLESS_THROW(InvalidInputError, "body proportions: {}", why);
-  MakeEvalJointSet(skeleton);  // names the missing evaluation joint, if any
+  // The segments' end joints are the evaluation joints' (each point is its joint's origin, the
+  // head's the middle of its bone). InvalidInputError naming a missing one.
+  const EvalJointSet eval = MakeEvalJointSet(skeleton);
+  const auto joint = [&](EvalJoint j) { return eval.joint[static_cast<int>(j)]; };
   const auto factor = [&](BodySegment s) { return proportions.segment[static_cast<int>(s)]; };
-  const int root = RequireJoint(skeleton, "humanoid_root");
-  const int thorax = ThoraxJoint(skeleton);
-  const int head = RequireJoint(skeleton, "skullbase");
-  const std::array<const char*, 2> hip = {"l_hip", "r_hip"}, knee = {"l_knee", "r_knee"},
-                                   ankle = {"l_ankle", "r_ankle"},
-                                   shoulder = {"l_shoulder", "r_shoulder"},
-                                   elbow = {"l_elbow", "r_elbow"}, wrist = {"l_wrist", "r_wrist"};
+  using J = EvalJoint;
+  const int root = joint(J::kPelvis), thorax = joint(J::kThorax), head = joint(J::kHead);
   // offset_scale[j] multiplies joint j's offset; the end sites follow `overall` except the head's.
   std::vector<double> offset_scale(skeleton.NumJoints(), 1.0);
   const auto scale_path = [&](int ancestor, int descendant, double f) {
@@ -125,21 +105,22 @@ Skeleton ScaleSkeleton(const Skeleton& skeleton, const BodyProportions& proporti
   scale_path(root, thorax, factor(BodySegment::kTorso));
   scale_path(thorax, head, factor(BodySegment::kNeckHead));
   for (const int child : skeleton.Children(head)) offset_scale[child] *= factor(BodySegment::kNeckHead);
-  const int hips = LowestCommonAncestor(skeleton, RequireJoint(skeleton, hip[kLeft]),
-                                        RequireJoint(skeleton, hip[kRight]));
-  const int shoulders = LowestCommonAncestor(skeleton, RequireJoint(skeleton, shoulder[kLeft]),
-                                             RequireJoint(skeleton, shoulder[kRight]));
-  for (const int side : {kLeft, kRight}) {
-    const int h = RequireJoint(skeleton, hip[side]), k = RequireJoint(skeleton, knee[side]);
-    const int a = RequireJoint(skeleton, ankle[side]);
-    const int s = RequireJoint(skeleton, shoulder[side]), e = RequireJoint(skeleton, elbow[side]);
-    const int w = RequireJoint(skeleton, wrist[side]);
-    scale_path(hips, h, factor(BodySegment::kHipWidth));
-    scale_path(h, k, factor(BodySegment::kThigh));
-    scale_path(k, a, factor(BodySegment::kShin));
-    scale_path(shoulders, s, factor(BodySegment::kShoulderWidth));
-    scale_path(s, e, factor(BodySegment::kUpperArm));
-    scale_path(e, w, factor(BodySegment::kForearm));
+  const int hips = LowestCommonAncestor(skeleton, joint(J::kLeftHip), joint(J::kRightHip));
+  const int shoulders =
+      LowestCommonAncestor(skeleton, joint(J::kLeftShoulder), joint(J::kRightShoulder));
+  struct Side {
+    J hip, knee, ankle, shoulder, elbow, wrist;
+  };
+  for (const Side& side : {Side{J::kLeftHip, J::kLeftKnee, J::kLeftAnkle, J::kLeftShoulder,
+                                J::kLeftElbow, J::kLeftWrist},
+                           Side{J::kRightHip, J::kRightKnee, J::kRightAnkle, J::kRightShoulder,
+                                J::kRightElbow, J::kRightWrist}}) {
+    scale_path(hips, joint(side.hip), factor(BodySegment::kHipWidth));
+    scale_path(joint(side.hip), joint(side.knee), factor(BodySegment::kThigh));
+    scale_path(joint(side.knee), joint(side.ankle), factor(BodySegment::kShin));
+    scale_path(shoulders, joint(side.shoulder), factor(BodySegment::kShoulderWidth));
+    scale_path(joint(side.shoulder), joint(side.elbow), factor(BodySegment::kUpperArm));
+    scale_path(joint(side.elbow), joint(side.wrist), factor(BodySegment::kForearm));
   }
   Skeleton scaled = skeleton;
   for (int j = 0; j < scaled.NumJoints(); ++j) {

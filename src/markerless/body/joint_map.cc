@@ -98,6 +98,23 @@ constexpr JointNaming kAllNamings[] = {JointNaming::kCmuAsf, JointNaming::kCmuBv
                                        JointNaming::kMakeHumanCmu, JointNaming::kMixamo,
                                        JointNaming::kHAnim};
 
+// How many rows of the table a convention finds in the skeleton.
+int CountNamedJoints(const Skeleton& skeleton, JointNaming naming) {
+  int count = 0;
+  for (const JointNameRow& row : kJointNameTable)
+    if (FindRowJoint(skeleton, row, naming)) ++count;
+  return count;
+}
+
+// The skeleton's joint names, comma-separated, at most `limit` of them.
+std::string JointNameList(const Skeleton& skeleton, int limit = 60) {
+  std::string names;
+  for (int j = 0; j < skeleton.NumJoints() && j < limit; ++j)
+    names += (j ? ", " : "") + skeleton.joint(j).name;
+  if (skeleton.NumJoints() > limit) names += ", ...";
+  return names;
+}
+
 }  // namespace
 
 const char* JointNamingName(JointNaming naming) {
@@ -116,9 +133,7 @@ std::optional<JointNaming> DetectJointNaming(const Skeleton& skeleton) {
   int second_count = 0;
   std::optional<JointNaming> best;
   for (JointNaming naming : kAllNamings) {
-    int count = 0;
-    for (const JointNameRow& row : kJointNameTable)
-      if (FindRowJoint(skeleton, row, naming)) ++count;
+    const int count = CountNamedJoints(skeleton, naming);
     if (count > best_count) {
       second_count = best_count;
       best_count = count;
@@ -177,12 +192,8 @@ Skeleton RenameJointsToCanonical(const Skeleton& skeleton, const JointNameMap& m
                        "l_elbow, l_wrist; body/joint_map.h)",
                        map_name, canonical);
     const std::optional<int> joint = FindJointNamed(skeleton, rig_joint);
-    if (!joint) {
-      std::string available;
-      for (const std::string& name : names) available += (available.empty() ? "" : ", ") + name;
-      MARKERLESS_THROW(InvalidInputError, "{}: the rig has no joint '{}' (for {}); its joints: {}",
-                       map_name, rig_joint, canonical, available);
-    }
+    MARKERLESS_REQUIRE(joint.has_value(), "{}: the rig has no joint '{}' (for {}); its joints: {}",
+                       map_name, rig_joint, canonical, JointNameList(skeleton));
     MARKERLESS_REQUIRE(names[*joint] == skeleton.joint(*joint).name,
                        "{}: rig joint '{}' is mapped twice ({} and {})", map_name, rig_joint,
                        names[*joint], canonical);
@@ -208,9 +219,7 @@ std::string JointNamingProblem(const Skeleton& skeleton) {
   JointNaming best = JointNaming::kHAnim;
   int best_count = -1;
   for (JointNaming naming : kAllNamings) {
-    int count = 0;
-    for (const JointNameRow& row : kJointNameTable)
-      if (FindRowJoint(skeleton, row, naming)) ++count;
+    const int count = CountNamedJoints(skeleton, naming);
     if (count > best_count) {
       best_count = count;
       best = naming;
@@ -221,10 +230,6 @@ std::string JointNamingProblem(const Skeleton& skeleton) {
     if (!FindRowJoint(skeleton, *FindRow(name), best))
       missing += fmt::format("{}{} ({})", missing.empty() ? "" : ", ", name,
                              ConventionJointName(name, best).value_or("no name there"));
-  std::string joints;
-  for (int j = 0; j < skeleton.NumJoints() && j < 60; ++j)
-    joints += (j ? ", " : "") + skeleton.joint(j).name;
-  if (skeleton.NumJoints() > 60) joints += ", ...";
   return fmt::format(
       "its joint names follow none of the known conventions (CMU ASF, CMU BVH, MakeHuman, "
       "Mixamo, H-Anim; a prefix such as 'mixamorig:' is ignored): the closest, {}, names {} of "
@@ -233,7 +238,7 @@ std::string JointNamingProblem(const Skeleton& skeleton) {
       "...}} naming at least the joints above (H-Anim names; body/joint_map.h lists them), and "
       "pass --joint-map FILE; a skeleton file needs the names of one of those conventions",
       JointNamingName(best), best_count, missing.empty() ? "none of the main ones" : missing,
-      joints);
+      JointNameList(skeleton));
 }
 
 // --- HumanEva evaluation joints ---------------------------------------------------------------

@@ -30,8 +30,9 @@
 //
 // The CMU pelvis bones (lhipjoint, LHipJoint; root to hip) have no H-Anim joint and no row.
 // Names are case-sensitive; a joint also matches when its name ends in ':' or '|' + the table's
-// name (exporters' namespaces and paths: "mixamorig:Hips", "Armature|Hips"). Note "LeftShoulder" is the clavicle in cmu_mb but the humerus in CMU
-// BVH: a name is only mapped through the convention detected for the whole skeleton. H-Anim
+// name (exporters' namespaces and paths: "mixamorig:Hips", "Armature|Hips"). Note "LeftShoulder"
+// is the clavicle in cmu_mb but the humerus in CMU BVH: a name is only mapped through the
+// convention detected for the whole skeleton. H-Anim
 // names are those of H-Anim 1.1 where the brief's canonical names come from (l_ankle, l_wrist);
 // a skeleton may use the H-Anim 2.0 alias instead.
 #pragma once

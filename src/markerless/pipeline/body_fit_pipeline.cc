@@ -77,9 +77,6 @@ BodyFitReport FitBodyToCapture(const Capture& capture, MaskSource* masks,
   BodyFitOptions fit = settings.fit;
   fit.span_frames = std::max(
       0, static_cast<int>(std::lround(settings.span_s * capture.manifest().frame_rate_hz)) - 1);
-  AnnealingOptions pose_filter = annealing;
-  if (pose_filter.initial_stddev.size() == 0)
-    pose_filter.initial_stddev = DefaultInitialStddev(template_body.layout);
   const std::vector<std::string> names = capture.rig().Names();
   std::vector<std::vector<int>> border_frames(capture.NumCameras());
   GrayImage mask;
@@ -93,25 +90,8 @@ BodyFitReport FitBodyToCapture(const Capture& capture, MaskSource* masks,
       view.camera_name = names[c];
     }
   };
-  // The first frame starts everything: name the cameras that see nobody there.
-  {
-    FrameObservations first;
-    observe(first_frame, &first);
-    border_frames.assign(capture.NumCameras(), {});
-    std::vector<std::string> empty;
-    for (const ViewObservation& view : first.views)
-      if (!view.usable) empty.push_back(view.camera_name);
-    MARKERLESS_REQUIRE(first.NumUsable() >= 2,
-                       "fit-body: frame {} shows the person in {} camera(s) (empty masks: {}); the "
-                       "fit needs at least 2 views of the first frame; start at another frame "
-                       "(--frames) or check the masks",
-                       first_frame, first.NumUsable(), fmt::join(empty, ", "));
-    if (!empty.empty())
-      spdlog::warn("fit-body: frame {}: empty masks in camera(s) {}; fitting from the other views",
-                   first_frame, fmt::join(empty, ", "));
-  }
   BodyFitReport report = FitBody(template_body, observe, first_frame, last_frame,
-                                 capture.manifest().world_up, pose_filter, energy, fit);
+                                 capture.manifest().world_up, annealing, energy, fit);
   for (int c = 0; c < capture.NumCameras(); ++c)
     if (!border_frames[c].empty())
       spdlog::warn("fit-body: camera '{}': the silhouette touches the image border in {} of the "

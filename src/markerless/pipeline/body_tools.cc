@@ -12,7 +12,6 @@
 
 #include "markerless/body/body_builders.h"
 #include "markerless/body/body_proportions.h"
-#include "markerless/util/data_path.h"
 #include "markerless/body/kinematics.h"
 #include "markerless/body/skinning.h"
 #include "markerless/body/tracking_layout.h"
@@ -28,6 +27,7 @@
 #include "markerless/pipeline/motion_input.h"
 #include "markerless/pipeline/option_values.h"
 #include "markerless/render/mesh_painter.h"
+#include "markerless/util/data_path.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
 #include "markerless/util/require.h"

@@ -1,6 +1,7 @@
 #include "markerless/track/body_fit.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -158,8 +159,21 @@ BodyFitReport FitBody(const BodyModel& template_body, const FrameObserver& obser
         (wanted == 1 ? 0 : static_cast<int>(std::lround(double(span) * k / (wanted - 1))));
     FrameObservations frame_observations;
     observe(frame, &frame_observations);
-    // A later frame seen by fewer than 2 cameras says little of the proportions: left out (the
-    // first is needed, InitialiseAuto names the problem).
+    // The first frame starts everything: name the cameras that see nobody there.
+    if (k == 0) {
+      std::vector<std::string> empty;
+      for (const ViewObservation& view : frame_observations.views)
+        if (!view.usable) empty.push_back(view.camera_name);
+      MARKERLESS_REQUIRE(frame_observations.NumUsable() >= 2,
+                         "fit-body: frame {} shows the person in {} camera(s) (empty masks: {}); "
+                         "the fit needs at least 2 views of the first frame; start at another "
+                         "frame (--frames) or check the masks",
+                         frame, frame_observations.NumUsable(), fmt::join(empty, ", "));
+      if (!empty.empty())
+        spdlog::warn("fit-body: frame {}: empty masks in camera(s) {}; fitting from the other views",
+                     frame, fmt::join(empty, ", "));
+    }
+    // A later frame seen by fewer than 2 cameras says little of the proportions: left out.
     if (k > 0 && frame_observations.NumUsable() < 2) {
       spdlog::warn("fit-body: frame {} is seen by {} camera(s); not fitted on", frame,
                    frame_observations.NumUsable());

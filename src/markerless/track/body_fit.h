@@ -88,8 +88,9 @@ using FrameObserver = std::function<void(int frame, FrameObservations* observati
 // Fits `template_body` (its skeleton must name the evaluation joints, body/joint_map.h) to frames
 // first_frame .. last_frame as seen by `observe` (see the file comment). `annealing` sets the
 // filter used for the poses (particles, layers, seed, threads; initial_stddev filled in by the
-// caller or defaulted). InvalidInputError for bad options, a range of fewer than 1 frame, and as
-// InitialiseAuto (fewer than 2 usable views in the first fit frame, ...).
+// caller or defaulted). InvalidInputError for bad options, a range of fewer than 1 frame, a first
+// frame seen by fewer than 2 cameras (naming the frame and the empty ones), and as
+// InitialiseAuto (parallel rays, a zero world_up).
 BodyFitReport FitBody(const BodyModel& template_body, const FrameObserver& observe, int first_frame,
                       int last_frame, const Eigen::Vector3d& world_up,
                       const AnnealingOptions& annealing, const EnergyOptions& energy = {},
