@@ -10,6 +10,30 @@
 
 namespace markerless {
 
+namespace {
+
+// A validator accepting numbers for which accept(value) holds; `rule` completes the message.
+CLI::Validator NumberValidator(bool (*accept)(double), const char* rule, const char* name) {
+  return CLI::Validator(
+      [accept, rule](std::string& input) -> std::string {
+        double value = 0;
+        if (!CLI::detail::lexical_cast(input, value)) return "'" + input + "' is not a number";
+        if (!accept(value)) return input + " is not " + rule;
+        return {};
+      },
+      name);
+}
+
+}  // namespace
+
+CLI::Validator Positive() {
+  return NumberValidator([](double v) { return v > 0; }, "> 0", "POSITIVE");
+}
+
+CLI::Validator NonNegative() {
+  return NumberValidator([](double v) { return v >= 0; }, ">= 0", "NONNEGATIVE");
+}
+
 void AddOutFlag(CLI::App* app, std::filesystem::path* out, const std::string& what,
                 bool required) {
   CLI::Option* option = app->add_option("--out,-o", *out, what);
@@ -36,7 +60,7 @@ void AddBodyFlag(CLI::App* app, std::string* body, const std::string& what) {
 
 void AddThreadsFlag(CLI::App* app, int* threads) {
   app->add_option("--threads", *threads, "Worker threads (0: all cores); output identical")
-      ->check(CLI::NonNegativeNumber)
+      ->check(NonNegative())
       ->capture_default_str();
 }
 
@@ -91,7 +115,7 @@ void AddAutoStartFlags(CLI::App* app, AutoStartOptions* start) {
       ->capture_default_str();
   app->add_option("--start-candidates", start->candidates,
                   "--init auto: candidates drawn per search (0: 2 N)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(NonNegative())
       ->capture_default_str();
 }
 
@@ -112,11 +136,11 @@ void AddBodyFitFlags(CLI::App* app, BodyFitSettings* settings) {
       ->capture_default_str();
   app->add_option("--fit-span", settings->span_s,
                   "Body fit: seconds from the first frame over which the fit frames are spread")
-      ->check(CLI::PositiveNumber)
+      ->check(Positive())
       ->capture_default_str();
   app->add_option("--fit-prior", settings->fit.prior_weight,
                   "Body fit: weight of the prior keeping proportions near the template's")
-      ->check(CLI::NonNegativeNumber)
+      ->check(NonNegative())
       ->capture_default_str();
   app->add_option("--fit-sweeps", settings->fit.sweeps,
                   "Body fit: sweeps over the proportions per step size")

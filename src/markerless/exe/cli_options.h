@@ -26,6 +26,7 @@
 
 namespace CLI {
 class App;
+class Validator;
 }  // namespace CLI
 
 namespace markerless {
@@ -35,6 +36,11 @@ struct InitialStddevOptions;
 // The help text of the frame-range rule, for --frames and similar flags.
 inline constexpr const char* kFrameRangeHelp =
     "N (the first N frames), A:B (0-based, both ends included), A: (A to the last) or :B";
+
+// Flag checks for numbers of any type whose messages read well ("--threshold: -1 is not > 0";
+// CLI11's PositiveNumber prints the whole double range, 1.8e308 written out). NaN is refused.
+CLI::Validator Positive();     // > 0
+CLI::Validator NonNegative();  // >= 0
 
 void AddOutFlag(CLI::App* app, std::filesystem::path* out, const std::string& what,
                 bool required = true);

@@ -33,7 +33,7 @@ int RunConvert(int argc, char** argv) {
   app.add_option("--bvh-scale", options.bvh_scale,
                  "Metres per unit of an input BVH file; 0 detects it from the skeleton size "
                  "(m, CMU units, inch, cm or mm)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(NonNegative())
       ->capture_default_str();
   app.add_option("--out-unit", options.out_unit, "Length unit of an output BVH file")
       ->check(CLI::IsMember({"m", "cm", "mm", "inch", "cmu"}))

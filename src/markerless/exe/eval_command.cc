@@ -32,7 +32,7 @@ int RunEval(int argc, char** argv) {
   AddOverwriteFlag(&app, &options.overwrite, "the output folder");
   app.add_option("--threshold", options.evaluation.threshold_mm,
                  "Frames whose mean joint error exceeds this count as failures [mm]")
-      ->check(CLI::PositiveNumber)
+      ->check(Positive())
       ->capture_default_str();
   bool no_plots = false;
   app.add_flag("--no-plots", no_plots, "Do not draw the PNG plots (no gnuplot needed)");

@@ -41,7 +41,7 @@ int RunFitBody(int argc, char** argv) {
   AddLayoutFlags(&app, &options.layout);
   app.add_option("--resolution", options.observation.tracking_size,
                  "Tracking resolution: longer image side [px] each camera is downsampled to")
-      ->check(CLI::PositiveNumber)
+      ->check(Positive())
       ->capture_default_str();
   AddSeedFlag(&app, &options.annealing.seed);
   AddThreadsFlag(&app, &options.annealing.threads);

@@ -38,7 +38,7 @@ int RunOverlay(int argc, char** argv) {
                  "Contact-sheet rows: tracked frames as a range (as --frames) or a list a,b,c "
                  "(default: --sheet-rows evenly spaced drawn frames)");
   app.add_option("--sheet-rows", overlay.sheet_rows, "Default number of contact-sheet rows")
-      ->check(CLI::PositiveNumber)
+      ->check(Positive())
       ->capture_default_str();
   app.add_option("--scale", overlay.sheet_scale,
                  "Contact-sheet tile size relative to the camera image, in (0, 1]")
@@ -46,7 +46,7 @@ int RunOverlay(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--line-width", overlay.style.line_width_px,
                  "Outline and bone width [px at 640x480; scaled with the image]")
-      ->check(CLI::PositiveNumber)
+      ->check(Positive())
       ->capture_default_str();
   AddThreadsFlag(&app, &overlay.threads);
   Verbosity verbosity;

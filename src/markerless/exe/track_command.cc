@@ -88,10 +88,10 @@ int RunTrack(int argc, char** argv) {
                "Read nothing of the capture's ground truth, as on a real capture (refuses --init "
                "truth, --masks truth, and a built-in skin without --skeleton)");
   app.add_option("--particles,-n", annealing.particles, "Particles per layer N")
-      ->check(CLI::PositiveNumber)
+      ->check(Positive())
       ->capture_default_str();
   app.add_option("--layers,-m", annealing.layers, "Annealing layers M")
-      ->check(CLI::PositiveNumber)
+      ->check(Positive())
       ->capture_default_str();
   app.add_option("--survival-rate", annealing.survival_rate,
                  "Survival rate alpha of every layer (ESS = alpha N), in (0, 1]")
@@ -113,7 +113,7 @@ int RunTrack(int argc, char** argv) {
   app.add_option("--resolution", options.observation.tracking_size,
                  "Tracking resolution: longer image side [px] each camera is downsampled to "
                  "(integer factor)")
-      ->check(CLI::PositiveNumber)
+      ->check(Positive())
       ->capture_default_str();
   AddSeedFlag(&app, &annealing.seed);
   AddThreadsFlag(&app, &annealing.threads);
@@ -122,7 +122,7 @@ int RunTrack(int argc, char** argv) {
                  "right_leg): before FRAME the state is put wrong (track/state_corruption.h)");
   app.add_option("--log-every", options.log_every,
                  "Log energy (and joint error vs ground truth) every K frames; 0: never")
-      ->check(CLI::NonNegativeNumber)
+      ->check(NonNegative())
       ->capture_default_str();
   Verbosity verbosity;
   AddVerbosityFlags(&app, &verbosity);
