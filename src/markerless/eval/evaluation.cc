@@ -201,9 +201,10 @@ std::string Evaluation::Table() const {
                        s.frames_excluded, s.frames_over_threshold, s.threshold_mm,
                        100.0 * s.fraction_over_threshold);
   if (!segments.empty()) {
-    table += fmt::format("{:<14} {:>10} {:>10} {:>8}\n", "segment", "result mm", "truth mm", "error");
+    // Names up to "l_shoulder-r_shoulder" (21 characters).
+    table += fmt::format("{:<22} {:>10} {:>10} {:>8}\n", "segment", "result mm", "truth mm", "error");
     for (const SegmentLength& segment : segments)
-      table += fmt::format("{:<14} {:>10.0f} {:>10.0f} {:>7.1f}%\n", segment.Name(),
+      table += fmt::format("{:<22} {:>10.0f} {:>10.0f} {:>7.1f}%\n", segment.Name(),
                            segment.estimate_m * 1e3, segment.truth_m * 1e3,
                            100.0 * segment.ErrorFraction());
   }
