@@ -314,6 +314,27 @@ void DrawStickFigure(const Camera& camera, const EvalJointArray& joints, Overlay
   }
 }
 
+int DrawPoints(const Camera& camera, const std::vector<Eigen::Vector3d>& points,
+               OverlayColour colour, int radius_px, RgbImage* image) {
+  CheckImageSize(*image, camera.width, camera.height, "overlay of camera " + camera.name);
+  cv::Mat mat = AsMat(image);
+  const cv::Scalar scalar = ToScalar(colour);
+  const cv::Scalar dark(0, 0, 0);
+  int drawn = 0;
+  for (const Eigen::Vector3d& point : points) {
+    if (!point.allFinite()) continue;
+    const std::optional<Eigen::Vector2d> pixel = camera.Project(point);
+    if (!pixel || pixel->x() < 0 || pixel->y() < 0 || pixel->x() > camera.width ||
+        pixel->y() > camera.height)
+      continue;
+    const cv::Point centre = FixedPoint(*pixel);
+    cv::circle(mat, centre, (radius_px + 1) << kShift, dark, 1, cv::LINE_AA, kShift);
+    cv::circle(mat, centre, radius_px << kShift, scalar, cv::FILLED, cv::LINE_AA, kShift);
+    ++drawn;
+  }
+  return drawn;
+}
+
 void DrawViewOverlay(const Camera& camera, const ViewOverlay& view, const OverlayStyle& style,
                      RgbImage* image) {
   CheckImageSize(*image, camera.width, camera.height, "overlay of camera " + camera.name);

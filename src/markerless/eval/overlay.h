@@ -86,6 +86,12 @@ struct ViewOverlay {
   std::string label;                           // bottom-left text ("" none)
 };
 
+// Projects any named points (a joints file of another tool: Pose2Sim's TRC, a C3D) through
+// `camera` and draws each as a filled dot with a dark rim; points that are NaN, behind the camera
+// or outside the image are skipped. Returns the number drawn.
+int DrawPoints(const Camera& camera, const std::vector<Eigen::Vector3d>& points,
+               OverlayColour colour, int radius_px, RgbImage* image);
+
 // Paints the (dilated) outer contour of `mask` in `colour`; the mask must have the image's size
 // (InvalidInputError otherwise). Returns the number of pixels painted.
 std::int64_t DrawMaskOutline(const BitMask& mask, int line_width_px, OverlayColour colour,

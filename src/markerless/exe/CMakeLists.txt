@@ -14,6 +14,8 @@ add_library(markerless_commands STATIC
   track_command.cc
   fit_body_command.cc
   eval_command.cc
+  export_command.cc
+  import_command.cc
   overlay_command.cc
   experiment_command.cc)
 target_link_libraries(markerless_commands

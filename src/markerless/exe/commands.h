@@ -55,6 +55,8 @@ int RunSegment(int argc, char** argv);
 int RunTrack(int argc, char** argv);
 int RunFitBody(int argc, char** argv);
 int RunEval(int argc, char** argv);
+int RunExport(int argc, char** argv);
+int RunImport(int argc, char** argv);
 int RunOverlay(int argc, char** argv);
 int RunExperiment(int argc, char** argv);
 

@@ -91,6 +91,10 @@ int RunSynth(int argc, char** argv) {
                "--offset or --no-centre is given");
   app.add_flag("--no-centre", options.no_centre,
                "Calibration-file rigs: place the motion as it is (plus --offset)");
+  app.add_option("--video", synth.video,
+                 "Write the frames and the background as one video per camera: mkv (FFV1, "
+                 "lossless), mp4 or avi (lossy); default PNG sequences")
+      ->check(CLI::IsMember({"mkv", "mp4", "avi"}));
   AddSeedFlag(&app, &synth.seed);
   AddThreadsFlag(&app, &synth.threads);
   AddOverwriteFlag(&app, &synth.overwrite, "the output folder");

@@ -5,7 +5,7 @@
 set(MARKERLESS_FUZZ_TARGETS
   asf amc bvh
   calibration_yaml calibration_json calibration_toml calibration_qualisys calibration_easymocap
-  capture_manifest joints_json joints_csv joint_map trc state_csv result_info tracking_log
+  capture_manifest joints_json joints_csv joint_map trc c3d state_csv result_info tracking_log
   body_glb body_gltf makehuman_obj makehuman_mhskel makehuman_mhw makehuman_proxy mesh_import)
 
 add_library(markerless_fuzz_targets STATIC fuzz_targets.cc)

@@ -27,6 +27,7 @@
 #include "markerless/io/motion_io.h"
 #include "markerless/io/toml_reader.h"
 #include "markerless/io/tracking_result.h"
+#include "markerless/io/c3d.h"
 #include "markerless/io/trc.h"
 #include "markerless/util/error.h"
 
@@ -204,6 +205,10 @@ const std::vector<FuzzTarget>& FuzzTargets() {
       {"trc", "TRC marker trajectories (ParseTrc)",
        [](std::span<const std::uint8_t> data) {
          Guarded([&] { ParseTrc(Text(data), "fuzz.trc"); });
+       }},
+      {"c3d", "C3D 3D-point files, any processor layout (ParseC3d)",
+       [](std::span<const std::uint8_t> data) {
+         Guarded([&] { ParseC3d(Text(data), "fuzz.c3d"); });
        }},
       {"state_csv", "pose files and results' state.csv, built-in humanoid layout (ReadStateCsv)",
        [](std::span<const std::uint8_t> data) {

@@ -158,9 +158,12 @@ VideoWriter::VideoWriter(const std::filesystem::path& path, double frame_rate_hz
     fourcc = cv::VideoWriter::fourcc('m', 'p', '4', 'v');
   } else if (extension == ".avi") {
     fourcc = cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
+  } else if (extension == ".mkv") {
+    fourcc = cv::VideoWriter::fourcc('F', 'F', 'V', '1');  // lossless
   } else {
-    MARKERLESS_THROW(InvalidInputError, "{}: unsupported video extension '{}' (use .mp4 or .avi)",
-                     path.string(), extension);
+    MARKERLESS_THROW(InvalidInputError,
+                     "{}: unsupported video extension '{}' (use .mp4, .avi or .mkv)", path.string(),
+                     extension);
   }
   State& s = *state_;
   s.path = path;

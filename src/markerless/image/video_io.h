@@ -43,8 +43,9 @@ class VideoReader {
   std::unique_ptr<State> state_;
 };
 
-// Encodes RgbImage frames into a video file: fourcc "mp4v" for .mp4, "MJPG" for .avi (other
-// extensions: InvalidInputError). IoError when the encoder cannot be opened. Every frame must
+// Encodes RgbImage frames into a video file: fourcc "mp4v" for .mp4, "MJPG" for .avi (both lossy),
+// "FFV1" for .mkv (lossless: frames decode to the exact pixels written); other extensions:
+// InvalidInputError. IoError when the encoder cannot be opened. Every frame must
 // have the width and height given at construction (InvalidInputError otherwise).
 // The file is written in place (not atomically); write it inside a StagedDirectory.
 class VideoWriter {

@@ -81,6 +81,9 @@ TEST_P(VideoRoundTrip, WriteReadSeek) {
   }
   ASSERT_EQ(static_cast<int>(decoded.size()), num_frames);
   EXPECT_FALSE(reader.Read(&frame));
+  if (GetParam() == ".mkv") {  // FFV1 is lossless
+    for (int k = 0; k < num_frames; ++k) EXPECT_EQ(decoded[k], written[k]) << "frame " << k;
+  }
   for (int k = 0; k < num_frames; ++k) {
     // Lossy codecs: the mean error is a few levels; the frame-coded block and the yellow square
     // must come back in the right channels.
@@ -112,12 +115,12 @@ TEST_P(VideoRoundTrip, WriteReadSeek) {
   EXPECT_EQ(frame, decoded[4]);
 }
 
-INSTANTIATE_TEST_SUITE_P(Containers, VideoRoundTrip, ::testing::Values(".avi", ".mp4"),
+INSTANTIATE_TEST_SUITE_P(Containers, VideoRoundTrip, ::testing::Values(".avi", ".mp4", ".mkv"),
                          [](const auto& info) { return info.param.substr(1); });
 
 TEST(VideoWriter, RejectsBadArguments) {
   const std::filesystem::path dir = testing::MakeTempDir();
-  EXPECT_THROW(VideoWriter(dir / "a.mkv", 25, 64, 48), InvalidInputError);
+  EXPECT_THROW(VideoWriter(dir / "a.webm", 25, 64, 48), InvalidInputError);
   EXPECT_THROW(VideoWriter(dir / "a.avi", 0, 64, 48), InvalidInputError);
   EXPECT_THROW(VideoWriter(dir / "a.avi", 25, 0, 48), InvalidInputError);
   try {

@@ -13,6 +13,8 @@ markerless_add_library(io
     body_file.cc
     body_source.cc
     trc.cc
+    c3d.cc
+    result_exports.cc
     toml_reader.cc
     calibration_io.cc
     capture.cc
@@ -36,3 +38,5 @@ markerless_add_test(io calibration_io_test SOURCES calibration_io_test.cc LINK m
 markerless_add_test(io capture_test SOURCES capture_test.cc LINK markerless_io)
 markerless_add_test(io json_reader_test SOURCES json_reader_test.cc LINK markerless_io nlohmann_json::nlohmann_json)
 markerless_add_test(io tracking_result_test SOURCES tracking_result_test.cc LINK markerless_io)
+markerless_add_test(io c3d_test SOURCES c3d_test.cc LINK markerless_io)
+markerless_add_test(io result_exports_test SOURCES result_exports_test.cc LINK markerless_io assimp::assimp)

@@ -15,11 +15,13 @@
 #include <string_view>
 #include <vector>
 
+#include "markerless/body/joint_map.h"
 #include "markerless/body/kinematics.h"
 #include "markerless/body/mesh_normals.h"
 #include "markerless/io/mesh_io.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
+#include "markerless/util/require.h"
 
 namespace markerless {
 
@@ -164,8 +166,9 @@ Json ExtrasJson(const BodyModel& body) {
   return extras;
 }
 
-// Builds the glTF document and its binary buffer.
-void BuildGltf(const BodyModel& body, Json* doc, std::string* bin) {
+// Builds the glTF document and its binary buffer; with an animation (already validated), also the
+// world node, the evaluation-point nodes and the animation.
+void BuildGltf(const BodyModel& body, const BodyAnimation* animation, Json* doc, std::string* bin) {
   const Skeleton& skeleton = body.skeleton;
   const SkinMesh& skin = body.skin;
   const int num_joints = skeleton.NumJoints();
@@ -280,6 +283,71 @@ void BuildGltf(const BodyModel& body, Json* doc, std::string* bin) {
   const std::string mesh_name = body.name.empty() ? std::string("body") : body.name;
   const int mesh_node = static_cast<int>(nodes.size());
   nodes.push_back({{"name", mesh_name + "_mesh"}, {"mesh", 0}, {"skin", 0}});
+  Json scene_nodes = num_joints > 0 ? Json({0, mesh_node}) : Json({mesh_node});
+  Json animations = Json::array();
+  if (animation != nullptr) {
+    if (animation->evaluation_points) {
+      const EvalJointSet points = MakeEvalJointSet(skeleton);
+      for (int i = 0; i < kNumEvalJoints; ++i) {
+        const Eigen::Vector3d& p = points.point_in_joint[i];
+        Json& parent = nodes[points.joint[i]];
+        if (!parent.contains("children")) parent["children"] = Json::array();
+        parent["children"].push_back(nodes.size());
+        nodes.push_back({{"name", fmt::format("eval_{}", EvalJointName(static_cast<EvalJoint>(i)))},
+                         {"translation", {p.x(), p.y(), p.z()}}});
+      }
+    }
+    const Eigen::Quaterniond world_rotation(animation->file_from_world);
+    Json roots = Json::array();
+    for (int j = 0; j < num_joints; ++j)
+      if (skeleton.joint(j).parent < 0) roots.push_back(j);
+    const int world_node = static_cast<int>(nodes.size());
+    nodes.push_back({{"name", "world"},
+                     {"rotation", {world_rotation.x(), world_rotation.y(), world_rotation.z(),
+                                   world_rotation.w()}},
+                     {"children", roots}});
+    scene_nodes = Json({world_node, mesh_node});
+
+    const int num_samples = static_cast<int>(animation->frames.size());
+    std::string times;
+    for (int k = 0; k < num_samples; ++k)
+      AppendPod(&times, static_cast<float>(k / animation->frame_rate_hz));
+    const float last_time = static_cast<float>((num_samples - 1) / animation->frame_rate_hz);
+    const int time_accessor = add_accessor(times, kFloat, "SCALAR", num_samples, 0,
+                                           {{"min", {0.0}}, {"max", {last_time}}});
+    Json samplers = Json::array();
+    Json channels = Json::array();
+    auto add_channel = [&](int node, const char* path, const std::string& values,
+                           const char* type) {
+      const int output = add_accessor(values, kFloat, type, num_samples, 0);
+      samplers.push_back({{"input", time_accessor}, {"output", output}, {"interpolation", "LINEAR"}});
+      channels.push_back({{"sampler", samplers.size() - 1}, {"target", {{"node", node}, {"path", path}}}});
+    };
+    for (int j = 0; j < num_joints; ++j) {
+      const Joint& joint = skeleton.joint(j);
+      if (joint.channels.empty()) continue;
+      const bool translates =
+          std::any_of(joint.channels.begin(), joint.channels.end(), [](DofType c) {
+            return c == DofType::kTx || c == DofType::kTy || c == DofType::kTz;
+          });
+      std::string rotations, translations;
+      Eigen::Quaterniond previous = Eigen::Quaterniond::Identity();
+      for (int k = 0; k < num_samples; ++k) {
+        const Eigen::Isometry3d parent_from_joint =
+            ParentFromJoint(joint, animation->frames[k].data() + skeleton.ChannelOffset(j));
+        Eigen::Quaterniond q(parent_from_joint.linear());
+        q.normalize();
+        if (k > 0 && q.dot(previous) < 0.0) q.coeffs() = -q.coeffs();
+        previous = q;
+        for (double c : {q.x(), q.y(), q.z(), q.w()}) AppendPod(&rotations, static_cast<float>(c));
+        const Eigen::Vector3d t = parent_from_joint.translation();
+        for (int a = 0; a < 3; ++a) AppendPod(&translations, static_cast<float>(t[a]));
+      }
+      add_channel(j, "rotation", rotations, "VEC4");
+      if (translates) add_channel(j, "translation", translations, "VEC3");
+    }
+    animations.push_back({{"name", animation->name}, {"samplers", samplers}, {"channels", channels}});
+  }
 
   Json skin_joints = Json::array();
   for (int j = 0; j < num_joints; ++j) skin_joints.push_back(j);
@@ -288,9 +356,9 @@ void BuildGltf(const BodyModel& body, Json* doc, std::string* bin) {
                 {"generator", "Markerless body file"},
                 {"extras", {{kExtrasKey, ExtrasJson(body)}}}};
   d["scene"] = 0;
-  d["scenes"] =
-      Json::array({{{"nodes", num_joints > 0 ? Json({0, mesh_node}) : Json({mesh_node})}}});
+  d["scenes"] = Json::array({{{"nodes", scene_nodes}}});
   d["nodes"] = nodes;
+  if (!animations.empty()) d["animations"] = animations;
   d["meshes"] = Json::array({{{"name", mesh_name},
                               {"primitives", Json::array({{{"attributes", attributes},
                                                            {"indices", indices},
@@ -729,15 +797,11 @@ void ReadMesh(const GltfFile& file, const Json& extras, BodyModel* body) {
 
 }  // namespace
 
-void SaveBody(const std::filesystem::path& path, const BodyModel& body) {
-  const std::string extension = LowerExtension(path);
-  MARKERLESS_CHECK(extension == ".glb" || extension == ".gltf",
-                   "body file '{}' must end in .glb or .gltf", path.string());
-  body.Validate();
-  MARKERLESS_CHECK(body.bind_frame.allFinite(), "body '{}' has a non-finite bind frame", body.name);
-  Json doc;
-  std::string bin;
-  BuildGltf(body, &doc, &bin);
+namespace {
+
+// Writes the document and buffer as .gltf (buffer embedded as base64) or .glb, atomically.
+void WriteGltfFile(const std::filesystem::path& path, const std::string& extension,
+                   const BodyModel& body, Json doc, const std::string& bin) {
   std::string json_text;
   try {
     if (extension == ".gltf") {
@@ -775,6 +839,52 @@ void SaveBody(const std::filesystem::path& path, const BodyModel& body) {
         out << header << bin;
       },
       /*binary=*/true);
+}
+
+std::string CheckedBodyExtension(const std::filesystem::path& path, const BodyModel& body) {
+  const std::string extension = LowerExtension(path);
+  MARKERLESS_CHECK(extension == ".glb" || extension == ".gltf",
+                   "body file '{}' must end in .glb or .gltf", path.string());
+  body.Validate();
+  MARKERLESS_CHECK(body.bind_frame.allFinite(), "body '{}' has a non-finite bind frame", body.name);
+  return extension;
+}
+
+}  // namespace
+
+void SaveBody(const std::filesystem::path& path, const BodyModel& body) {
+  const std::string extension = CheckedBodyExtension(path, body);
+  Json doc;
+  std::string bin;
+  BuildGltf(body, nullptr, &doc, &bin);
+  WriteGltfFile(path, extension, body, std::move(doc), bin);
+}
+
+void SaveAnimatedBody(const std::filesystem::path& path, const BodyModel& body,
+                      const BodyAnimation& animation) {
+  const std::string extension = CheckedBodyExtension(path, body);
+  const std::string name = path.filename().string();
+  MARKERLESS_REQUIRE(animation.frame_rate_hz > 0.0 && std::isfinite(animation.frame_rate_hz),
+                     "{}: animation rate {} must be > 0", name, animation.frame_rate_hz);
+  MARKERLESS_REQUIRE(!animation.frames.empty(), "{}: the animation has no frames", name);
+  for (std::size_t k = 0; k < animation.frames.size(); ++k) {
+    MARKERLESS_REQUIRE(animation.frames[k].size() == body.skeleton.NumChannels(),
+                       "{}: animation frame {} has {} values, the skeleton {} channels", name, k,
+                       animation.frames[k].size(), body.skeleton.NumChannels());
+    MARKERLESS_REQUIRE(animation.frames[k].allFinite(),
+                       "{}: animation frame {} holds a non-finite value", name, k);
+  }
+  const Skeleton& skeleton = body.skeleton;
+  MARKERLESS_REQUIRE(skeleton.NumChannels() > 0, "{}: the skeleton has no channels to animate",
+                     name);
+  const Eigen::Matrix3d& r = animation.file_from_world;
+  MARKERLESS_REQUIRE(r.allFinite() && (r.transpose() * r - Eigen::Matrix3d::Identity()).norm() < 1e-6 &&
+                         r.determinant() > 0.0,
+                     "{}: file_from_world is not a rotation", name);
+  Json doc;
+  std::string bin;
+  BuildGltf(body, &animation, &doc, &bin);
+  WriteGltfFile(path, extension, body, std::move(doc), bin);
 }
 
 BodyModel LoadBody(const std::filesystem::path& path) {

@@ -20,7 +20,11 @@
 // reproduces b exactly (weights of exactly 0 are dropped, as SkinWeights::AddVertex does).
 #pragma once
 
+#include <Eigen/Core>
+
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "markerless/body/body_model.h"
 
@@ -39,5 +43,32 @@ void SaveBody(const std::filesystem::path& path, const BodyModel& body);
 // Throws IoError for a missing or unreadable file, ParseError naming the file (and the JSON line,
 // accessor or buffer) for a malformed one.
 BodyModel LoadBody(const std::filesystem::path& path);
+
+// A motion of the body for SaveAnimatedBody.
+struct BodyAnimation {
+  std::string name = "motion";  // the glTF animation's name
+  double frame_rate_hz = 0;     // samples per second, > 0: sample k is at time k / frame_rate_hz
+  // Skeleton frames (body.skeleton channel values, skeleton.h units), one per sample, >= 1.
+  std::vector<Eigen::VectorXd> frames;
+  // The rotation of a root node "world" above the skeleton: file axes from the body's world axes
+  // (e.g. the Z-up calibration world of a capture turned to glTF's +Y up). Identity: none needed,
+  // but the node is written all the same.
+  Eigen::Matrix3d file_from_world = Eigen::Matrix3d::Identity();
+  // Adds one node per evaluation joint, named "eval_<name>" (body/joint_map.h EvalJointName),
+  // a child of the joint it moves with, at its fixed point in that joint's frame. Needs a skeleton
+  // that names the evaluation joints (else InvalidInputError from MakeEvalJointSet).
+  bool evaluation_points = true;
+};
+
+// Saves the body as SaveBody does, plus an animation: the mesh node and the "world" node (whose
+// children are the skeleton's root joints) are the scene's roots; the animation holds, for every
+// joint with channels, a rotation sampler (unit quaternions x, y, z, w, each on the side of the
+// previous one so that LINEAR interpolation takes the short way) and, for joints with translation
+// channels, a translation sampler, all LINEAR over one float time accessor (seconds). Joints
+// without channels keep their bind-pose TRS. LoadBody reads the body back (the animation is
+// ignored). InvalidInputError for a rate <= 0, no frames, a frame of the wrong size or with a
+// non-finite value, a non-rotation file_from_world.
+void SaveAnimatedBody(const std::filesystem::path& path, const BodyModel& body,
+                      const BodyAnimation& animation);
 
 }  // namespace markerless

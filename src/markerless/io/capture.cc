@@ -64,7 +64,22 @@ std::string PatternProblem(const FrameSequence& sequence) {
 }
 
 std::optional<KeyProblem> SequenceProblem(const FrameSequence& sequence, const std::string& key,
-                                          bool images_only) {
+                                          bool images_only, const std::vector<std::string>& cameras) {
+  if (images_only && sequence.Shifted())
+    return KeyProblem{key + ".start_frame", "masks are the capture's own files: no start_frame "
+                                            "or camera_offsets"};
+  if (sequence.start_frame < 0)
+    return KeyProblem{key + ".start_frame", fmt::format("{} is negative", sequence.start_frame)};
+  for (const auto& [camera, offset] : sequence.camera_offsets) {
+    if (std::find(cameras.begin(), cameras.end(), camera) == cameras.end())
+      return KeyProblem{key + ".camera_offsets",
+                        fmt::format("'{}' is not one of the capture's cameras", camera)};
+    if (sequence.start_frame + offset < 0)
+      return KeyProblem{key + ".camera_offsets",
+                        fmt::format("camera {}: start_frame {} + offset {} is before the first "
+                                    "frame",
+                                    camera, sequence.start_frame, offset)};
+  }
   if (sequence.kind != "images" && sequence.kind != "video")
     return KeyProblem{key + ".kind",
                       fmt::format("'{}' is not \"images\" or \"video\"", sequence.kind)};
@@ -79,8 +94,8 @@ std::optional<KeyProblem> SequenceProblem(const FrameSequence& sequence, const s
 }
 
 std::optional<KeyProblem> FindManifestProblem(const CaptureManifest& m) {
-  if (m.format_version != kCaptureFormatVersion)
-    return KeyProblem{"format_version", fmt::format("unsupported version {} (this build reads {})",
+  if (m.format_version < 1 || m.format_version > kCaptureFormatVersion)
+    return KeyProblem{"format_version", fmt::format("unsupported version {} (this build reads 1..{})",
                                                     m.format_version, kCaptureFormatVersion)};
   if (!std::isfinite(m.frame_rate_hz) || m.frame_rate_hz <= 0)
     return KeyProblem{"frame_rate_hz", fmt::format("{} is not a positive rate", m.frame_rate_hz)};
@@ -106,14 +121,15 @@ std::optional<KeyProblem> FindManifestProblem(const CaptureManifest& m) {
       return KeyProblem{key, fmt::format("camera '{}' is listed twice", name)};
   }
   if (!m.frames.present()) return KeyProblem{"frames.pattern", "is missing or empty"};
-  if (auto problem = SequenceProblem(m.frames, "frames", false)) return problem;
+  if (auto problem = SequenceProblem(m.frames, "frames", false, m.cameras)) return problem;
   if (m.frames.frame_count != m.frame_count)
     return KeyProblem{"frames.frame_count", fmt::format("{} differs from frame_count {}",
                                                         m.frames.frame_count, m.frame_count)};
   if (m.background_periods < 1)
     return KeyProblem{"background_periods", fmt::format("{} is not >= 1", m.background_periods)};
   if (m.background.present()) {
-    if (auto problem = SequenceProblem(m.background, "background", false)) return problem;
+    if (auto problem = SequenceProblem(m.background, "background", false, m.cameras))
+      return problem;
     if (m.background.frame_count < m.background_periods)
       return KeyProblem{"background.frame_count",
                         fmt::format("{} background frames are fewer than background_periods {}",
@@ -127,7 +143,7 @@ std::optional<KeyProblem> FindManifestProblem(const CaptureManifest& m) {
       {&m.ground_truth_masks, "ground_truth_masks"}, {&m.masks, "masks"}};
   for (const auto& [sequence, key] : mask_sequences) {
     if (!sequence->present()) continue;
-    if (auto problem = SequenceProblem(*sequence, key, true)) return problem;
+    if (auto problem = SequenceProblem(*sequence, key, true, m.cameras)) return problem;
     if (sequence->frame_count != m.frame_count)
       return KeyProblem{
           std::string(key) + ".frame_count",
@@ -142,20 +158,32 @@ std::optional<KeyProblem> FindManifestProblem(const CaptureManifest& m) {
 
 FrameSequence ReadSequence(const JsonReader& file, const Json& value, const std::string& key) {
   file.Object(value, key);
-  file.CheckKeys(value, key + ".", {"kind", "pattern", "frame_count"});
+  file.CheckKeys(value, key + ".", {"kind", "pattern", "frame_count", "start_frame", "camera_offsets"});
   FrameSequence sequence;
   sequence.kind = file.String(file.Required(value, key + ".", "kind"), key + ".kind");
   sequence.pattern = file.String(file.Required(value, key + ".", "pattern"), key + ".pattern");
   sequence.frame_count =
       file.Integer(file.Required(value, key + ".", "frame_count"), key + ".frame_count");
+  sequence.ranged = value.contains("start_frame") || value.contains("camera_offsets");
+  if (value.contains("start_frame"))
+    sequence.start_frame = file.Integer(value["start_frame"], key + ".start_frame");
+  if (value.contains("camera_offsets")) {
+    const Json& offsets = file.Object(value["camera_offsets"], key + ".camera_offsets");
+    for (const auto& [camera, offset] : offsets.items())
+      sequence.camera_offsets[camera] =
+          file.Integer(offset, fmt::format("{}.camera_offsets.{}", key, camera));
+  }
   if (sequence.pattern.empty()) file.Fail(key + ".pattern", "is empty");
   return sequence;
 }
 
 Json SequenceJson(const FrameSequence& sequence) {
-  return Json{{"kind", sequence.kind},
-              {"pattern", sequence.pattern},
-              {"frame_count", sequence.frame_count}};
+  Json json{{"kind", sequence.kind},
+            {"pattern", sequence.pattern},
+            {"frame_count", sequence.frame_count}};
+  if (sequence.Shifted()) json["start_frame"] = sequence.start_frame;
+  if (!sequence.camera_offsets.empty()) json["camera_offsets"] = sequence.camera_offsets;
+  return json;
 }
 
 // --- ground-truth joints ------------------------------------------------------------------------
@@ -305,11 +333,19 @@ std::string CapturePrefix(const fs::path& dir) { return fmt::format("capture {}"
 // -------------------------------------------------------------------
 
 FrameSequence ImageSequence(std::string_view folder, int frame_count) {
-  return FrameSequence{"images", fmt::format("{}/{{camera}}/{{frame}}.png", folder), frame_count};
+  FrameSequence sequence;
+  sequence.kind = "images";
+  sequence.pattern = fmt::format("{}/{{camera}}/{{frame}}.png", folder);
+  sequence.frame_count = frame_count;
+  return sequence;
 }
 
 FrameSequence VideoSequence(std::string_view folder, int frame_count, std::string_view extension) {
-  return FrameSequence{"video", fmt::format("{}/{{camera}}.{}", folder, extension), frame_count};
+  FrameSequence sequence;
+  sequence.kind = "video";
+  sequence.pattern = fmt::format("{}/{{camera}}.{}", folder, extension);
+  sequence.frame_count = frame_count;
+  return sequence;
 }
 
 std::string ExpandFramePattern(std::string_view pattern, std::string_view camera_name, int frame) {
@@ -381,8 +417,8 @@ CaptureManifest ReadCaptureManifest(const fs::path& path) {
     file.Fail("format", fmt::format("'{}' is not \"{}\"", format, kCaptureFormatName));
   CaptureManifest m;
   m.format_version = file.Integer(file.Required(root, "", "format_version"), "format_version");
-  if (m.format_version != kCaptureFormatVersion)
-    file.Fail("format_version", fmt::format("unsupported version {} (this build reads {})",
+  if (m.format_version < 1 || m.format_version > kCaptureFormatVersion)
+    file.Fail("format_version", fmt::format("unsupported version {} (this build reads 1..{})",
                                             m.format_version, kCaptureFormatVersion));
   m.frame_rate_hz = file.Number(file.Required(root, "", "frame_rate_hz"), "frame_rate_hz");
   m.frame_count = file.Integer(file.Required(root, "", "frame_count"), "frame_count");
@@ -416,6 +452,12 @@ CaptureManifest ReadCaptureManifest(const fs::path& path) {
     const Json& provenance = file.Object(root["provenance"], "provenance");
     for (const auto& [key, value] : provenance.items())
       m.provenance[key] = file.String(value, "provenance." + key);
+  }
+  if (m.format_version < 2) {
+    for (const auto& [sequence, key] : {std::pair{&m.frames, "frames"}, {&m.background, "background"}})
+      if (sequence->Shifted())
+        file.Fail(std::string(key) + ".start_frame",
+                  "start_frame and camera_offsets need format_version 2");
   }
   if (const auto problem = FindManifestProblem(m)) file.Fail(problem->key, problem->message);
   return m;
@@ -560,7 +602,7 @@ Capture Capture::Open(const fs::path& dir, const CaptureOpenOptions& options) {
                            prefix, camera.name, noun, f, file.string(), key, count, folder_note);
         }
         const fs::path extra = capture.FramePath(*sequence, k, count);
-        if (fs::exists(extra, error))
+        if (!sequence->Shifted() && fs::exists(extra, error))
           MARKERLESS_THROW(InvalidInputError,
                            "{}: camera {}: more {} files than {}.frame_count = {}: {} exists",
                            prefix, camera.name, noun, key, count, extra.string());
@@ -574,7 +616,7 @@ Capture Capture::Open(const fs::path& dir, const CaptureOpenOptions& options) {
         VideoReader reader(first);
         width = reader.width();
         height = reader.height();
-        if (reader.frame_count() != count) {
+        if (!sequence->Shifted() && reader.frame_count() != count) {
           // The container's count may be approximate: count by decoding before complaining.
           int decoded = 0;
           RgbImage frame;
@@ -585,6 +627,19 @@ Capture Capture::Open(const fs::path& dir, const CaptureOpenOptions& options) {
                 prefix, camera.name, first.string(),
                 decoded > count ? fmt::format("more than {}", count) : std::to_string(decoded), key,
                 count);
+        } else if (sequence->Shifted()) {
+          // A range of the video: it must reach the range's last frame.
+          const int needed = sequence->FileFrame(camera.name, count - 1) + 1;
+          if (reader.frame_count() < needed) {
+            int decoded = 0;
+            RgbImage frame;
+            while (decoded < needed && reader.Read(&frame)) ++decoded;
+            if (decoded < needed)
+              MARKERLESS_THROW(InvalidInputError,
+                               "{}: camera {}: video {} has {} frames, {} needs frames {}..{}",
+                               prefix, camera.name, first.string(), decoded, key,
+                               sequence->FileFrame(camera.name, 0), needed - 1);
+          }
         }
       }
       if (width != camera.width || height != camera.height)
@@ -625,7 +680,13 @@ Capture Capture::Open(const fs::path& dir, const CaptureOpenOptions& options) {
 fs::path Capture::FramePath(const FrameSequence& sequence, int camera, int frame) const {
   MARKERLESS_CHECK(camera >= 0 && camera < NumCameras(), "{}: camera index {} not in [0, {})",
                    CapturePrefix(dir_), camera, NumCameras());
-  return dir_ / ExpandFramePattern(sequence.pattern, rig_.cameras[camera].name, frame);
+  const std::string& name = rig_.cameras[camera].name;
+  return dir_ / ExpandFramePattern(sequence.pattern, name, sequence.FileFrame(name, frame));
+}
+
+int FrameSequence::FileFrame(const std::string& camera, int frame) const {
+  const auto it = camera_offsets.find(camera);
+  return start_frame + (it == camera_offsets.end() ? 0 : it->second) + frame;
 }
 
 RgbImage Capture::ReadSequenceFrame(const FrameSequence& sequence, std::string_view what,
@@ -644,7 +705,8 @@ RgbImage Capture::ReadSequenceFrame(const FrameSequence& sequence, std::string_v
   } else {
     std::unique_ptr<VideoReader>& reader = readers[camera];
     if (!reader) reader = std::make_unique<VideoReader>(path);
-    if (reader->position() != frame) reader->Seek(frame);
+    const int file_frame = sequence.FileFrame(cam.name, frame);
+    if (reader->position() != file_frame) reader->Seek(file_frame);
     if (!reader->Read(&image))
       MARKERLESS_THROW(IoError, "{}: camera {}: video {} ended before {} frame {}",
                        CapturePrefix(dir_), cam.name, path.string(), what, frame);

@@ -33,7 +33,9 @@
 namespace markerless {
 
 inline constexpr std::string_view kCaptureFormatName = "markerless-capture";
-inline constexpr int kCaptureFormatVersion = 1;
+// Version 2 added a sequence's start_frame and camera_offsets (captures imported from a person's
+// own recordings); version 1 manifests, without them, are still read.
+inline constexpr int kCaptureFormatVersion = 2;
 inline constexpr std::string_view kCaptureManifestFile = "capture.json";
 
 // One per-camera set of frames.
@@ -43,7 +45,20 @@ struct FrameSequence {
   // video, e.g. "frames/{camera}/{frame}.png" or "frames/{camera}.mp4". No other braces.
   std::string pattern;
   int frame_count = 0;  // frames per camera
+  // Which of the files' frames the sequence uses: its frame k of camera c is the files' frame
+  // start_frame + camera_offsets[c] + k ({frame} of an image sequence, the video's k-th decoded
+  // frame counting from 0). camera_offsets synchronises cameras that started recording at
+  // different moments (a camera missing from the map has offset 0); start + offset must be >= 0.
+  // ranged: the files may hold more frames than the sequence uses (imported recordings; written
+  // as the key start_frame, even when 0); otherwise they hold exactly frame_count frames, which
+  // Capture::Open checks. Masks, the capture's own files, are never ranged.
+  int start_frame = 0;
+  std::map<std::string, int> camera_offsets;
+  bool ranged = false;
   bool present() const { return !pattern.empty(); }
+  // start_frame + camera_offsets[camera] + frame.
+  int FileFrame(const std::string& camera, int frame) const;
+  bool Shifted() const { return ranged || start_frame != 0 || !camera_offsets.empty(); }
 };
 
 // An image sequence "<folder>/{camera}/{frame}.png" of frame_count frames.

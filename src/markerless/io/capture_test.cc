@@ -112,8 +112,9 @@ TEST(CaptureManifest, FileRoundTrip) {
   EXPECT_FALSE(read.masks.present());
   const Json json = Json::parse(ReadFileToString(path));
   EXPECT_EQ(json["format"], "markerless-capture");
-  EXPECT_EQ(json["format_version"], 1);
+  EXPECT_EQ(json["format_version"], 2);
   EXPECT_FALSE(json.contains("background"));
+  EXPECT_FALSE(json["frames"].contains("start_frame"));  // written only when used
 }
 
 TEST(CaptureManifest, WriterRejectsInvalidManifests) {
@@ -187,7 +188,25 @@ TEST(CaptureManifest, ReaderNamesTheBadKey) {
   }
   ExpectManifestError([](Json& j) { j["frames"].erase("kind"); }, "frames.kind", "missing");
   ExpectManifestError([](Json& j) { j["format"] = "other-capture"; }, "format", "other-capture");
-  ExpectManifestError([](Json& j) { j["format_version"] = 2; }, "format_version", "unsupported");
+  ExpectManifestError([](Json& j) { j["format_version"] = 3; }, "format_version", "unsupported");
+  ExpectManifestError([](Json& j) { j["format_version"] = 0; }, "format_version", "unsupported");
+  // Version 2's sequence keys.
+  ExpectManifestError([](Json& j) { j["frames"]["start_frame"] = -1; }, "frames.start_frame",
+                      "negative");
+  ExpectManifestError([](Json& j) { j["frames"]["camera_offsets"] = {{"nobody", 2}}; },
+                      "frames.camera_offsets", "not one of the capture's cameras");
+  ExpectManifestError(
+      [](Json& j) {
+        j["frames"]["start_frame"] = 1;
+        j["frames"]["camera_offsets"] = {{j["cameras"][0].get<std::string>(), -2}};
+      },
+      "frames.camera_offsets", "before the first frame");
+  ExpectManifestError(
+      [](Json& j) {
+        j["format_version"] = 1;
+        j["frames"]["start_frame"] = 4;
+      },
+      "frames.start_frame", "need format_version 2");
   ExpectManifestError([](Json& j) { j["format_version"] = "1"; }, "format_version", "integer");
   ExpectManifestError([](Json& j) { j["frame_count"] = 4.5; }, "frame_count", "integer");
   ExpectManifestError([](Json& j) { j["frame_count"] = -4; }, "frame_count");

@@ -16,6 +16,7 @@
 #include "markerless/io/bvh.h"
 #include "markerless/io/json_reader.h"
 #include "markerless/io/motion_io.h"
+#include "markerless/io/result_exports.h"
 #include "markerless/io/text_reader.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
@@ -291,7 +292,8 @@ TrackingResultInfo ReadTrackingResultInfo(const fs::path& result_dir) {
   file.CheckKeys(root, "",
                  {"format", "format_version", "complete", "capture", "first_frame", "frame_count",
                   "frame_rate_hz", "body", "state", "joints", "joints_csv", "motion_bvh",
-                  "motion_asf", "motion_amc", "log", "options", "provenance"});
+                  "motion_asf", "motion_amc", "log", "world_up", "motion_gltf", "joints_trc",
+                  "joints_c3d", "options", "provenance"});
   const std::string format = file.String(file.Required(root, "", "format"), "format");
   if (format != kTrackingResultFormatName)
     file.Fail("format", fmt::format("'{}' is not \"{}\"", format, kTrackingResultFormatName));
@@ -324,6 +326,23 @@ TrackingResultInfo ReadTrackingResultInfo(const fs::path& result_dir) {
   if (info.motion_asf.empty() != info.motion_amc.empty())
     file.Fail("motion_amc", "motion_asf and motion_amc must both be given or both be \"\"");
   info.log_file = FileName(file, file.Required(root, "", "log"), "log", true);
+  if (root.contains("world_up")) {
+    const Json& up = root["world_up"];
+    if (!up.is_array() || up.size() != 3)
+      file.Fail("world_up", "must be an array of 3 numbers");
+    Eigen::Vector3d world_up;
+    for (int a = 0; a < 3; ++a) world_up[a] = file.Number(up[a], "world_up");
+    if (!world_up.allFinite() || world_up.norm() == 0.0)
+      file.Fail("world_up", "must be a finite non-zero vector");
+    info.world_up = world_up;
+  }
+  // Version 1 results have no exports; "" reads as not written.
+  info.motion_gltf =
+      root.contains("motion_gltf") ? FileName(file, root["motion_gltf"], "motion_gltf", true) : "";
+  info.joints_trc =
+      root.contains("joints_trc") ? FileName(file, root["joints_trc"], "joints_trc", true) : "";
+  info.joints_c3d =
+      root.contains("joints_c3d") ? FileName(file, root["joints_c3d"], "joints_c3d", true) : "";
   if (root.contains("options")) {
     info.options_json = file.Object(root["options"], "options").dump();
   }
@@ -441,6 +460,35 @@ void WriteTrackingResult(const fs::path& dir, const TrackingResult& result) {
   std::string log_file = info.log_file;
   if (!log_file.empty()) WriteTrackingLog(dir / log_file, result.log);
 
+  // Exports for other tools (cheap: one pass over the frames each).
+  std::string motion_gltf = info.motion_gltf, joints_trc = info.joints_trc,
+              joints_c3d = info.joints_c3d;
+  if (n == 0 || !info.world_up) {
+    motion_gltf.clear();
+    joints_trc.clear();
+    joints_c3d.clear();
+  }
+  TrackingResult with_joints;  // WriteResultExport reads the joints from a TrackingResult
+  const TrackingResult* exported = &result;
+  if (joints != &result.joints) {
+    with_joints.info = result.info;
+    with_joints.states = result.states;
+    with_joints.body = result.body;
+    with_joints.joints = *joints;
+    exported = &with_joints;
+  }
+  // An export a format cannot hold (e.g. C3D beyond 65535 frames) is left out ("" in
+  // result.json), never the reason a run's other files are lost.
+  for (auto [name, format] : {std::pair{&motion_gltf, ExportFormat::kGltf},
+                              {&joints_trc, ExportFormat::kTrc}, {&joints_c3d, ExportFormat::kC3d}}) {
+    if (name->empty()) continue;
+    try {
+      WriteResultExport(dir / *name, format, *exported, *info.world_up);
+    } catch (const InvalidInputError&) {
+      name->clear();
+    }
+  }
+
   nlohmann::ordered_json root;  // keys in the documented order
   root["format"] = kTrackingResultFormatName;
   root["format_version"] = kTrackingResultFormatVersion;
@@ -466,6 +514,11 @@ void WriteTrackingResult(const fs::path& dir, const TrackingResult& result) {
   root["motion_asf"] = motion_asf;
   root["motion_amc"] = motion_amc;
   root["log"] = log_file;
+  if (info.world_up)
+    root["world_up"] = {info.world_up->x(), info.world_up->y(), info.world_up->z()};
+  root["motion_gltf"] = motion_gltf;
+  root["joints_trc"] = joints_trc;
+  root["joints_c3d"] = joints_c3d;
   root["options"] = options;
   root["provenance"] = info.provenance;
   const std::string text = root.dump(2) + "\n";

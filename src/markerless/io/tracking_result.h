@@ -6,7 +6,11 @@
 //                         "state": "state.csv", "joints": "joints.json", "joints_csv": "joints.csv",
 //                         "motion_bvh": "motion.bvh", "motion_asf": "motion.asf" | "",
 //                         "motion_amc": "motion.amc" | "", "log": "log.csv",
+//                         "world_up": [x, y, z], "motion_gltf": "motion.glb" | "",
+//                         "joints_trc": "joints.trc" | "", "joints_c3d": "joints.c3d" | "",
 //                         "options": {...}, "provenance": {"key": "string", ...}}
+//                        (format_version 2 added world_up and the three exports; version 1 files,
+//                        without them, are still read)
 //   RESULT/body.glb      the tracker's body (io/body_file.h): skeleton + skin + DOF layout
 //   RESULT/state.csv     header "frame,<dof names>", then one row per tracked frame: the capture
 //                        frame index, then the state (radians / metres, shortest exact text)
@@ -16,6 +20,8 @@
 //   RESULT/motion.bvh    the body skeleton's motion (io/bvh.h WriteBvh, centimetres)
 //   RESULT/motion.asf/.amc  the same as ASF/AMC (io/motion_io.h MakeAsfWritable), "" when the
 //                        skeleton cannot be written as ASF
+//   RESULT/motion.glb    the body with the tracked animation, Y up (io/result_exports.h)
+//   RESULT/joints.trc/.c3d  the 15 joints for OpenSim / C3D tools, mm (io/result_exports.h)
 //   RESULT/log.csv       frame,energy,best_energy,silhouette,contour,views,evaluations,seconds,
 //                        lost,ess_layer1..M,lambda_layer1..M
 //
@@ -30,6 +36,7 @@
 #include <limits>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -40,7 +47,7 @@
 namespace markerless {
 
 inline constexpr std::string_view kTrackingResultFormatName = "markerless-tracking-result";
-inline constexpr int kTrackingResultFormatVersion = 1;
+inline constexpr int kTrackingResultFormatVersion = 2;
 inline constexpr std::string_view kTrackingResultFile = "result.json";
 
 // result.json. File names are relative to dir ("" = not written).
@@ -59,6 +66,11 @@ struct TrackingResultInfo {
   std::string motion_asf = "motion.asf";
   std::string motion_amc = "motion.amc";
   std::string log_file = "log.csv";
+  // The capture's world_up (io/capture.h); the exports below need it and are "" without it.
+  std::optional<Eigen::Vector3d> world_up;
+  std::string motion_gltf = "motion.glb";  // io/result_exports.h
+  std::string joints_trc = "joints.trc";
+  std::string joints_c3d = "joints.c3d";
   std::string options_json = "{}";  // the "options" object (tracker settings) as JSON text
   std::map<std::string, std::string> provenance;  // command line, version, seed, ...
 
@@ -124,7 +136,8 @@ TrackingResult ReadTrackingResult(const std::filesystem::path& result_dir);
 // `result`: result.info gives the names, first_frame, rate, complete flag, options and
 // provenance (info.dir and info.frame_count are taken from dir and states.size()); result.frames
 // must be first_frame + k; result.joints is computed with TrackedJoints when it has no frames.
-// motion_asf / motion_amc are written as "" when the skeleton cannot be made ASF-writable.
+// motion_asf / motion_amc are written as "" when the skeleton cannot be made ASF-writable; the
+// exports (motion_gltf, joints_trc, joints_c3d) as "" without world_up or frames.
 // InvalidInputError for inconsistent sizes or non-finite states. Each file is written atomically.
 void WriteTrackingResult(const std::filesystem::path& dir, const TrackingResult& result);
 

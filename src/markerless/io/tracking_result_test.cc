@@ -153,6 +153,40 @@ TEST(TrackingResultTest, RoundTripThroughFolder) {
   }
 }
 
+// Version 2 adds world_up and the exports; a version 1 result.json (without them) still reads.
+TEST(TrackingResultTest, WorldUpAndExportsAndVersion1Files) {
+  const fs::path dir = testing::MakeTempDir();
+  TrackingResult written = MakeResult(0, 3);
+  EXPECT_FALSE(written.info.world_up.has_value());
+  WriteTrackingResult(dir, written);
+  EXPECT_FALSE(fs::exists(dir / "motion.glb"));  // no up direction: no exports
+  EXPECT_EQ(ReadTrackingResultInfo(dir).joints_trc, "");
+
+  written.info.world_up = Eigen::Vector3d(0, 0, 1);
+  WriteTrackingResult(dir, written);
+  for (const char* name : {"motion.glb", "joints.trc", "joints.c3d"})
+    EXPECT_TRUE(fs::exists(dir / name)) << name;
+  const TrackingResultInfo info = ReadTrackingResultInfo(dir);
+  ASSERT_TRUE(info.world_up.has_value());
+  EXPECT_EQ(*info.world_up, Eigen::Vector3d(0, 0, 1));
+  EXPECT_EQ(info.motion_gltf, "motion.glb");
+  EXPECT_EQ(info.joints_c3d, "joints.c3d");
+
+  const std::string version2 = ReadFileToString(dir / "result.json");
+  std::string version1 = ReplaceFirst(version2, "\"format_version\": 2", "\"format_version\": 1");
+  for (const char* key : {"world_up", "motion_gltf", "joints_trc", "joints_c3d"}) {
+    const std::size_t at = version1.find(fmt::format("  \"{}\":", key));
+    ASSERT_NE(at, std::string::npos) << key;
+    const std::size_t end = version1.find('\n', version1.find(key == std::string("world_up") ? "]" : "\n", at) - 1);
+    version1.erase(at, end + 1 - at);
+  }
+  WriteText(dir / "result.json", version1);
+  const TrackingResult read = ReadTrackingResult(dir);
+  EXPECT_FALSE(read.info.world_up.has_value()) << version1;
+  EXPECT_EQ(read.info.motion_gltf, "");
+  EXPECT_EQ(read.info.frame_count, 3);
+}
+
 // A log.csv written before the diagnosis columns existed still reads, undiagnosed.
 TEST(TrackingResultTest, ReadsLogsWithoutDiagnosisColumns) {
   const fs::path dir = testing::MakeTempDir();
@@ -237,7 +271,7 @@ TEST(TrackingResultTest, MalformedFilesNameFileLineAndValue) {
   const std::vector<Case> cases = {
       {"result.json", json.substr(0, json.size() / 2), "malformed JSON"},
       {"result.json", ReplaceFirst(json, "\"markerless-tracking-result\"", "\"other\""), "'other'"},
-      {"result.json", ReplaceFirst(json, "\"format_version\": 1", "\"format_version\": 9"),
+      {"result.json", ReplaceFirst(json, "\"format_version\": 2", "\"format_version\": 9"),
        "unsupported version 9"},
       {"result.json", ReplaceFirst(json, "\"first_frame\": 2", "\"first_frame\": -2"),
        "key 'first_frame': -2 is negative"},

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <ostream>
 #include <string_view>
 
 #include <fmt/format.h>
@@ -13,6 +14,7 @@
 #include "markerless/io/text_reader.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
+#include "markerless/util/require.h"
 
 namespace markerless {
 
@@ -181,6 +183,75 @@ MarkerTrajectories ParseTrc(std::string text, const std::string& path) {
                             trajectories.NumFrames(), num_frames));
   }
   return trajectories;
+}
+
+void WriteTrc(const std::filesystem::path& path, const MarkerTrajectories& trajectories,
+              const TrcWriteOptions& options) {
+  const std::string name = path.filename().string();
+  const std::string units = Lower(options.units);
+  const double metres_to_unit = units == "m" ? 1.0 : units == "cm" ? 100.0 : units == "mm" ? 1000.0 : 0.0;
+  MARKERLESS_REQUIRE(metres_to_unit > 0.0, "{}: TRC units '{}' is not one of m, cm, mm", name,
+                     options.units);
+  MARKERLESS_REQUIRE(trajectories.NumMarkers() > 0, "{}: a TRC file needs at least one marker",
+                     name);
+  MARKERLESS_REQUIRE(trajectories.frame_rate_hz > 0.0 && std::isfinite(trajectories.frame_rate_hz),
+                     "{}: frame rate {} must be > 0", name, trajectories.frame_rate_hz);
+  MARKERLESS_REQUIRE(trajectories.times_s.empty() ||
+                         trajectories.times_s.size() == trajectories.positions.size(),
+                     "{}: {} times for {} frames", name, trajectories.times_s.size(),
+                     trajectories.NumFrames());
+  for (const std::string& marker : trajectories.marker_names) {
+    // OpenSim refuses these characters in component names.
+    MARKERLESS_REQUIRE(!marker.empty() && marker.find_first_of("\t\r\n \\/*+") == std::string::npos,
+                       "{}: marker name '{}' is empty or holds a tab, space, newline or one of "
+                       "\\ / * +",
+                       name, marker);
+  }
+  for (double time : trajectories.times_s)
+    MARKERLESS_REQUIRE(std::isfinite(time), "{}: a frame time is {}", name, time);
+  const int num_markers = trajectories.NumMarkers();
+  for (int k = 0; k < trajectories.NumFrames(); ++k) {
+    const auto& frame = trajectories.positions[k];
+    MARKERLESS_REQUIRE(static_cast<int>(frame.size()) == num_markers,
+                       "{}: frame {} has {} markers, expected {}", name, k, frame.size(),
+                       num_markers);
+    for (int m = 0; m < num_markers; ++m) {
+      const int nan = frame[m].array().isNaN().count();
+      MARKERLESS_REQUIRE((nan == 0 && frame[m].allFinite()) || nan == 3,
+                         "{}: marker {} at frame {} is ({}, {}, {}): each coordinate finite, or "
+                         "all three NaN (missing)",
+                         name, trajectories.marker_names[m], k, frame[m].x(), frame[m].y(),
+                         frame[m].z());
+    }
+  }
+
+  std::string text;
+  const double rate = trajectories.frame_rate_hz;
+  const int n = trajectories.NumFrames();
+  text += fmt::format("PathFileType\t4\t(X/Y/Z)\t{}\n", name);
+  text += "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\t"
+          "OrigNumFrames\n";
+  text += fmt::format("{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\n", rate, rate, n, num_markers, units, rate,
+                      options.first_frame_number, n);
+  text += "Frame#\tTime";
+  for (const std::string& marker : trajectories.marker_names) text += fmt::format("\t{}\t\t", marker);
+  text += "\n\t";
+  for (int m = 1; m <= num_markers; ++m) text += fmt::format("\tX{}\tY{}\tZ{}", m, m, m);
+  text += "\n\n";
+  for (int k = 0; k < n; ++k) {
+    const double time = trajectories.times_s.empty() ? k / rate : trajectories.times_s[k];
+    text += fmt::format("{}\t{}", options.first_frame_number + k, time);
+    for (const Eigen::Vector3d& p : trajectories.positions[k]) {
+      if (std::isnan(p.x())) {
+        text += "\t\t\t";
+      } else {
+        text += fmt::format("\t{}\t{}\t{}", p.x() * metres_to_unit, p.y() * metres_to_unit,
+                            p.z() * metres_to_unit);
+      }
+    }
+    text += '\n';
+  }
+  WriteFileAtomically(path, [&](std::ostream& out) { out << text; });
 }
 
 }  // namespace markerless

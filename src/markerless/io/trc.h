@@ -1,4 +1,4 @@
-// OpenSim .trc marker trajectory files (e.g. Pose2Sim's triangulated keypoints).
+// OpenSim .trc marker trajectory files (e.g. Pose2Sim's triangulated keypoints): read and write.
 //
 // Layout (tab-separated; the reader also accepts plain whitespace when a line has no tab):
 //   line 1  PathFileType 4 (X/Y/Z) NAME.trc
@@ -39,5 +39,20 @@ struct MarkerTrajectories {
 MarkerTrajectories ReadTrc(const std::filesystem::path& path);
 // The same from text already in memory; `path` is only used in messages.
 MarkerTrajectories ParseTrc(std::string text, const std::string& path);
+
+struct TrcWriteOptions {
+  std::string units = "mm";    // "m", "cm" or "mm": the file's unit (OpenSim's examples use mm)
+  int first_frame_number = 1;  // Frame# of the first row (OpenSim counts from 1)
+};
+
+// Writes the layout above, as OpenSim writes it: tab-separated, line 3 = rate, rate, frames,
+// markers, units, rate, first frame number, frames; a blank line before the data rows; Time =
+// times_s[k] when given (one per frame), else k / frame_rate_hz; coordinates converted from metres
+// to `units` and written with the shortest text that reads back to the same double; a missing
+// (NaN) marker as three empty fields. Atomic. InvalidInputError (before writing) for no markers, a
+// rate <= 0, empty or tab/newline-containing names, a frame with the wrong marker count, an
+// infinite coordinate or one with only some of X/Y/Z NaN, or other units.
+void WriteTrc(const std::filesystem::path& path, const MarkerTrajectories& trajectories,
+              const TrcWriteOptions& options = {});
 
 }  // namespace markerless

@@ -187,5 +187,86 @@ TEST(ReadTrc, TruncatedRealFileFailsCleanly) {
   EXPECT_EQ(failures, static_cast<int>((text.size() + 996) / 997));
 }
 
+// WriteTrc writes OpenSim's layout (the lines OpenSim's own files have) and reads back exactly.
+TEST(WriteTrc, OpenSimLayoutAndExactRoundTrip) {
+  const MarkerTrajectories good = ParseTrc(kGood, "small.trc");
+  const std::filesystem::path path = testing::MakeTempDir() / "out.trc";
+  TrcWriteOptions options;
+  options.first_frame_number = 5;
+  WriteTrc(path, good, options);
+  const std::string text = ReadFileToString(path);
+  const std::vector<std::string> expected_lines = {
+      "PathFileType\t4\t(X/Y/Z)\tout.trc",
+      "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\t"
+      "OrigNumFrames",
+      "100\t100\t3\t2\tmm\t100\t5\t3",
+      "Frame#\tTime\tHead\t\t\tToe\t\t",
+      "\t\tX1\tY1\tZ1\tX2\tY2\tZ2",
+      ""};
+  std::size_t at = 0;
+  for (const std::string& line : expected_lines) {
+    const std::size_t end = text.find('\n', at);
+    ASSERT_NE(end, std::string::npos);
+    EXPECT_EQ(text.substr(at, end - at), line);
+    at = end + 1;
+  }
+  EXPECT_EQ(text.substr(at, 7), "5\t0\t100");  // Frame# from first_frame_number, Time, X1 [mm]
+  EXPECT_NE(text.find("\n6\t0.01\t"), std::string::npos);
+  EXPECT_NE(text.find("\t\t\t\n"), std::string::npos);  // the missing marker: empty fields
+  const MarkerTrajectories read = ReadTrc(path);
+  EXPECT_EQ(read.marker_names, good.marker_names);
+  EXPECT_EQ(read.times_s, good.times_s);
+  ASSERT_EQ(read.NumFrames(), good.NumFrames());
+  for (int k = 0; k < read.NumFrames(); ++k)
+    for (int m = 0; m < read.NumMarkers(); ++m) {
+      for (int axis = 0; axis < 3; ++axis) {
+        const double a = read.positions[k][m][axis], b = good.positions[k][m][axis];
+        if (std::isnan(b)) {
+          EXPECT_TRUE(std::isnan(a));
+        } else {
+          EXPECT_NEAR(a, b, 1e-15);
+        }
+      }
+    }
+  // Metres too, with times from the rate when none are given.
+  MarkerTrajectories untimed = good;
+  untimed.times_s.clear();
+  options.units = "m";
+  WriteTrc(path, untimed, options);
+  const MarkerTrajectories metres = ReadTrc(path);
+  EXPECT_EQ(metres.units, "m");
+  EXPECT_DOUBLE_EQ(metres.times_s[2], 0.02);
+  EXPECT_EQ(metres.positions[0][1], good.positions[0][1]);
+}
+
+TEST(WriteTrc, RefusesBadInputBeforeWriting) {
+  const MarkerTrajectories good = ParseTrc(kGood, "small.trc");
+  const std::filesystem::path path = testing::MakeTempDir() / "bad.trc";
+  auto refuses = [&](MarkerTrajectories t, const std::string& units, const std::string& message) {
+    TrcWriteOptions options;
+    options.units = units;
+    try {
+      WriteTrc(path, t, options);
+      ADD_FAILURE() << "accepted: " << message;
+    } catch (const InvalidInputError& error) {
+      EXPECT_THAT(error.what(), HasSubstr(message));
+    }
+    EXPECT_FALSE(std::filesystem::exists(path));
+  };
+  refuses(good, "inch", "not one of m, cm, mm");
+  MarkerTrajectories t = good;
+  t.marker_names[0] = "left hand";
+  refuses(t, "mm", "holds a tab, space, newline");
+  t = good;
+  t.positions[0][0].y() = std::nan("");
+  refuses(t, "mm", "all three NaN");
+  t = good;
+  t.positions[1].pop_back();
+  refuses(t, "mm", "has 1 markers, expected 2");
+  t = good;
+  t.frame_rate_hz = -1;
+  refuses(t, "mm", "frame rate -1");
+}
+
 }  // namespace
 }  // namespace markerless

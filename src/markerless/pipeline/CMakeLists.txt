@@ -15,6 +15,9 @@ markerless_add_library(pipeline
     segment_pipeline.cc
     synth_pipeline.cc
     eval_pipeline.cc
+    export_pipeline.cc
+    import_pipeline.cc
+    points_overlay_pipeline.cc
     overlay_pipeline.cc
     experiment.cc
     demo.cc
@@ -24,6 +27,9 @@ markerless_add_library(pipeline
 
 markerless_add_test(pipeline option_values_test SOURCES option_values_test.cc LINK markerless_pipeline)
 markerless_add_test(pipeline convert_test SOURCES convert_test.cc LINK markerless_pipeline)
+markerless_add_test(pipeline export_pipeline_test SOURCES export_pipeline_test.cc LINK markerless_pipeline markerless_synth_testing nlohmann_json::nlohmann_json)
+markerless_add_test(pipeline import_pipeline_test SOURCES import_pipeline_test.cc LINK markerless_pipeline)
+markerless_add_test(pipeline video_round_trip_test SOURCES video_round_trip_test.cc LINK markerless_pipeline markerless_synth_testing)
 markerless_add_test(pipeline body_tools_test SOURCES body_tools_test.cc LINK markerless_pipeline nlohmann_json::nlohmann_json)
 markerless_add_test(pipeline demo_test SOURCES demo_test.cc LINK markerless_pipeline nlohmann_json::nlohmann_json)
 markerless_add_test(pipeline synth_pipeline_test SOURCES synth_pipeline_test.cc LINK markerless_pipeline)
@@ -33,3 +39,8 @@ markerless_add_test(pipeline overlay_pipeline_test SOURCES overlay_pipeline_test
 markerless_add_test(pipeline tracking_pipeline_test SOURCES tracking_pipeline_test.cc LINK markerless_pipeline markerless_synth_testing)
 markerless_add_test(pipeline body_fit_pipeline_test SOURCES body_fit_pipeline_test.cc LINK markerless_pipeline markerless_synth_testing)
 markerless_add_test(pipeline experiment_test SOURCES experiment_test.cc LINK markerless_pipeline)
+markerless_add_test(pipeline points_overlay_pipeline_test SOURCES points_overlay_pipeline_test.cc LINK markerless_pipeline)
+if(TARGET pipeline_points_overlay_pipeline_test)
+  target_compile_definitions(pipeline_points_overlay_pipeline_test PRIVATE
+    MARKERLESS_TESTDATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/testdata")
+endif()

@@ -101,10 +101,10 @@ std::array<double, 3> ParseTriple(const std::string& text, const std::string& wh
   return values;
 }
 
-Eigen::Vector3d ParseWorldUp(const std::string& text) {
+Eigen::Vector3d ParseWorldUp(const std::string& text, std::string_view flag) {
   if (text == "y" || text == "Y" || text == "+y") return Eigen::Vector3d::UnitY();
   if (text == "z" || text == "Z" || text == "+z") return Eigen::Vector3d::UnitZ();
-  MARKERLESS_THROW(InvalidInputError, "--rig-up '{}' is neither y nor z", text);
+  MARKERLESS_THROW(InvalidInputError, "{} '{}' is neither y nor z", flag, text);
 }
 
 }  // namespace markerless

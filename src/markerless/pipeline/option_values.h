@@ -43,7 +43,7 @@ FrameRange ParseFrameRange(const std::string& spec, int frame_count,
 std::pair<int, int> ParseImageSize(const std::string& text, std::string_view flag = "--size");
 // "a,b,c" -> three finite numbers; `what` names the flag in the error.
 std::array<double, 3> ParseTriple(const std::string& text, const std::string& what);
-// "y" -> +Y, "z" -> +Z; InvalidInputError otherwise.
-Eigen::Vector3d ParseWorldUp(const std::string& text);
+// "y" -> +Y, "z" -> +Z; InvalidInputError naming `flag` otherwise.
+Eigen::Vector3d ParseWorldUp(const std::string& text, std::string_view flag = "--rig-up");
 
 }  // namespace markerless

@@ -332,6 +332,7 @@ TrackingPipelineSummary RunTrackingPipeline(
   tracked.info.capture = fs::absolute(capture.dir()).lexically_normal();
   tracked.info.first_frame = first_frame;
   tracked.info.frame_rate_hz = capture.manifest().frame_rate_hz;
+  tracked.info.world_up = capture.manifest().world_up;
   tracked.info.options_json = OptionsJson(options, capture, filter, result.masks, init, first_frame, last_frame).dump();
   tracked.info.provenance = {{"tool", "markerless track"},
                              {"version", kVersion},

@@ -13,6 +13,7 @@
 #include "markerless/geometry/rotation.h"
 #include "markerless/image/bit_mask.h"
 #include "markerless/image/image_io.h"
+#include "markerless/image/video_io.h"
 #include "markerless/io/body_file.h"
 #include "markerless/io/body_source.h"
 #include "markerless/io/bvh.h"
@@ -74,6 +75,8 @@ std::string SynthOptions::Check() const {
                        background_frames_per_period);
   if (background_periods < 1 || background_periods > 100)
     return fmt::format("background periods {} is not in 1..100", background_periods);
+  if (!video.empty() && video != "mkv" && video != "mp4" && video != "avi")
+    return fmt::format("video format '{}' is not mkv, mp4 or avi", video);
   if (!(period_gain_spread >= 0 && period_gain_spread <= 0.5))
     return fmt::format("period gain spread {} is not in [0, 0.5]", period_gain_spread);
   if (!(calibration_rotation_error_deg >= 0 && calibration_rotation_error_deg <= 90))
@@ -494,6 +497,26 @@ SynthSummary SynthesizeCapture(const Skeleton& skeleton, const Motion& motion,
   manifest.cameras = names;
   manifest.frames = ImageSequence("frames", num_frames);
   if (num_background > 0) manifest.background = ImageSequence("background", num_background);
+  if (!options.video.empty()) {
+    // The PNGs, rendered in parallel, become one video per camera (in order, one thread per
+    // camera file), then go.
+    auto to_video = [&](const std::string& folder, int count) {
+      pool.ForEach(num_cameras, [&](int c) {
+        const std::string& name = rig.cameras[c].name;
+        VideoWriter writer(root / folder / fmt::format("{}.{}", name, options.video),
+                           options.frame_rate_hz, rig.cameras[c].width, rig.cameras[c].height);
+        for (int k = 0; k < count; ++k) writer.Write(ReadImageRgb(root / FramePath(folder, name, k)));
+        writer.Close();
+        fs::remove_all(root / folder / name);
+      });
+    };
+    to_video("frames", num_frames);
+    manifest.frames = VideoSequence("frames", num_frames, options.video);
+    if (num_background > 0) {
+      to_video("background", num_background);
+      manifest.background = VideoSequence("background", num_background, options.video);
+    }
+  }
   manifest.background_periods = options.background_periods;
   manifest.ground_truth_masks = ImageSequence("ground_truth/masks", num_frames);
   manifest.ground_truth_motion = "ground_truth/motion.bvh";

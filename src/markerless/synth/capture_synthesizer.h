@@ -76,6 +76,10 @@ struct SynthOptions {
   Eigen::Vector3d motion_offset_m = {0, 0, 0};  // added to the placed motion (world frame) [m]
   bool centre_motion = false;       // also move the motion along the floor so the middle of its
                                     // root path (over the output frames) is over the origin
+  // "" (PNG sequences), or a video extension "mkv" (FFV1, lossless), "mp4" or "avi" (lossy): the
+  // frames and the background as one video per camera (frames/<camera>.<ext>,
+  // background/<camera>.<ext>); ground-truth masks stay PNG (masks are never lossy).
+  std::string video;
   bool overwrite = false;           // replace an existing output folder
   int threads = 0;                  // 0 = all cores; results identical for any count
   // Entries added to capture.json's provenance (the command adds its command line and sources).

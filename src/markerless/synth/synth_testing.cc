@@ -21,8 +21,8 @@ namespace markerless::testing {
 namespace fs = std::filesystem;
 
 std::string TestCaptureOptions::Key() const {
-  return fmt::format("ring{}_{}x{}_f{}_bg{}_{}_s{}", cameras, width, height, source_last_frame,
-                     background_per_period, body, seed);
+  return fmt::format("ring{}_{}x{}_f{}_bg{}_{}_s{}{}", cameras, width, height, source_last_frame,
+                     background_per_period, body, seed, video.empty() ? "" : "_" + video);
 }
 
 fs::path MakeTestCapture(const fs::path& out, const TestCaptureOptions& options) {
@@ -46,6 +46,7 @@ fs::path MakeTestCapture(const fs::path& out, const TestCaptureOptions& options)
   synth.seed = options.seed;
   synth.last_frame = options.source_last_frame;
   synth.background_frames_per_period = options.background_per_period;
+  synth.video = options.video;
   SynthesizeCapture(skeleton, motion, body, rig, synth, out);
   return out;
 }

@@ -22,6 +22,7 @@ struct TestCaptureOptions {
   int background_per_period = 5;  // background-only frames per period (0: none)
   std::string body = "procedural";  // "procedural" or "cylinders" (built on the humanoid)
   std::uint64_t seed = 3;
+  std::string video;              // "" PNG sequences, or SynthOptions::video ("mkv", ...)
   // A short text naming the options (used as the shared capture's folder name).
   std::string Key() const;
 };
