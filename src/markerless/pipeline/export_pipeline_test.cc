@@ -139,6 +139,12 @@ TEST(ExportPipeline, BadRequestsAreRefusedBeforeWriting) {
   const fs::path empty = WriteResult(dir / "empty", dir / "capture", Eigen::Vector3d(0, 1, 0), 0);
   options.result = empty;
   refused(options, "no tracked frames");
+  // A result folder without its body.
+  fs::remove(result / "body.glb");
+  options.result = result;
+  options.out = dir / "nobody";
+  refused(options, "body.glb");
+  EXPECT_FALSE(fs::exists(dir / "nobody"));
   EXPECT_FALSE(fs::exists(dir / "a.c3d"));
   EXPECT_FALSE(fs::exists(empty / "motion.glb"));
 }

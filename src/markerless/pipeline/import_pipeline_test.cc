@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 
 #include "markerless/camera/rig.h"
 #include "markerless/image/image_io.h"
@@ -214,6 +215,11 @@ TEST(ImportPipeline, BadInputGetsMessagesNamingCameraFileAndFrame) {
   options = Options(session);
   options.calibration = session.dir / "nothing.toml";
   EXPECT_THAT(ImportError(options), HasSubstr("nothing.toml"));
+  // A calibration in a format no reader knows.
+  options = Options(session);
+  { std::ofstream(session.dir / "calib.xyz") << "cameras: 2\n"; }
+  options.calibration = session.dir / "calib.xyz";
+  EXPECT_THAT(ImportError(options), HasSubstr("calib.xyz"));
   options = Options(session);
   options.background = "x/{camera}.avi";
   options.background_frames = "0:2";

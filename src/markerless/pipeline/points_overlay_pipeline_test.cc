@@ -122,6 +122,37 @@ TEST(PointsOverlay, Pose2SimKeypointsLandOnThePersonInEveryView) {
   EXPECT_LT(wrong.inside, wrong.total / 4) << wrong.inside << " of " << wrong.total;
 }
 
+// The demo's calibration says 1088 px wide, cam01's video is 1080: refused without the flag.
+TEST(PointsOverlay, Pose2SimImportRefusesTheSizeMismatchWithoutTheFlag) {
+  MARKERLESS_REQUIRE_SHARED_DATA();
+  const fs::path data = testing::SharedDataFile("pose2sim_demo/single");
+  ImportPipelineOptions options;
+  options.recordings = (data / "videos" / "{camera}.mp4").string();
+  options.calibration = data / "calibration" / "Calib.qca.txt";
+  options.world_up = Eigen::Vector3d::UnitZ();
+  options.out = testing::MakeTempDir() / "refused";
+  try {
+    RunImportPipeline(options);
+    ADD_FAILURE() << "imported a 1080-px video against a 1088-px calibration";
+  } catch (const InvalidInputError& error) {
+    const std::string message = error.what();
+    EXPECT_NE(message.find("camera cam01"), std::string::npos) << message;
+    EXPECT_NE(message.find("1080x1920"), std::string::npos) << message;
+    EXPECT_NE(message.find("1088x1920"), std::string::npos) << message;
+    EXPECT_NE(message.find("--accept-size-mismatch"), std::string::npos) << message;
+  }
+  EXPECT_FALSE(fs::exists(options.out));
+  // With the flag: 4 cameras x 100 frames at 60 Hz, two warnings for the 1080-px views, one for
+  // the missing background.
+  const Capture capture = Capture::Open(Pose2SimCapture(), {.ground_truth = false});
+  EXPECT_EQ(capture.NumCameras(), 4);
+  EXPECT_EQ(capture.NumFrames(), 100);
+  EXPECT_EQ(capture.manifest().frame_rate_hz, 60);
+  EXPECT_EQ(capture.rig().Get("cam01").width, 1080);
+  EXPECT_EQ(capture.rig().Get("cam03").width, 1088);
+  EXPECT_FALSE(capture.manifest().background.present());
+}
+
 TEST(PointsOverlay, WritesOverlaysAndAContactSheet) {
   MARKERLESS_REQUIRE_SHARED_DATA();
   PointsOverlayOptions options;
