@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs every build and run dependency of Markerless from Debian 12's packages.
+# Installs every build and run dependency of Markerless from Debian 12's packages (the viewer's
+# three.js and esbuild come from the npm registry at build time: src/markerless/viewer/).
 # Safe to run again: apt skips what is installed. Needs root (or sudo).
 set -euo pipefail
 
@@ -10,7 +11,13 @@ packages=(
   libopencv-calib3d-dev libopencv-video-dev
   libtomlplusplus-dev libtbb-dev libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox
+  chromium
 )
+# The viewer's script is bundled with npm (src/markerless/viewer/). A machine that already has node
+# and npm (e.g. from NodeSource) keeps them: Debian's npm would pull Debian's nodejs over them.
+if ! command -v npm >/dev/null || ! command -v node >/dev/null; then
+  packages+=(nodejs npm)
+fi
 
 missing=()
 for package in "${packages[@]}"; do

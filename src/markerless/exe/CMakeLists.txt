@@ -16,6 +16,7 @@ add_library(markerless_commands STATIC
   eval_command.cc
   export_command.cc
   import_command.cc
+  view_command.cc
   overlay_command.cc
   experiment_command.cc)
 target_link_libraries(markerless_commands

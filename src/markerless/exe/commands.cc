@@ -17,6 +17,7 @@ const std::vector<Command>& Commands() {
       {"track", "Track the body pose of a capture with the annealed particle filter", RunTrack},
       {"eval", "Evaluate a tracking result against ground-truth joints (summary, CSV, plots)", RunEval},
       {"export", "Export a tracking result as animated glTF, TRC (OpenSim) and C3D", RunExport},
+      {"view", "Write a self-contained HTML page showing a tracking result in 3D", RunView},
       {"overlay", "Draw a tracking result and the ground truth on the images (PNGs, videos, contact sheet)", RunOverlay},
       {"experiment", "The paper's experiment: skin vs cylinder bodies on the CMU walks, several seeds", RunExperiment},
       {"version", "Print the version and the libraries it was built with", RunVersion},

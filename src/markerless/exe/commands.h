@@ -57,6 +57,7 @@ int RunFitBody(int argc, char** argv);
 int RunEval(int argc, char** argv);
 int RunExport(int argc, char** argv);
 int RunImport(int argc, char** argv);
+int RunView(int argc, char** argv);
 int RunOverlay(int argc, char** argv);
 int RunExperiment(int argc, char** argv);
 

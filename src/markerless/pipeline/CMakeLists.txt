@@ -18,12 +18,16 @@ markerless_add_library(pipeline
     export_pipeline.cc
     import_pipeline.cc
     points_overlay_pipeline.cc
+    view_pipeline.cc
     overlay_pipeline.cc
     experiment.cc
     demo.cc
   PUBLIC_LINK markerless_eval markerless_track markerless_synth markerless_segment markerless_io
     markerless_render markerless_camera markerless_image markerless_body markerless_util
   PRIVATE_LINK spdlog::spdlog nlohmann_json::nlohmann_json)
+
+include("${PROJECT_SOURCE_DIR}/src/markerless/viewer/Viewer.cmake")
+target_sources(markerless_pipeline PRIVATE "${MARKERLESS_VIEWER_BUNDLE_CC}")
 
 markerless_add_test(pipeline option_values_test SOURCES option_values_test.cc LINK markerless_pipeline)
 markerless_add_test(pipeline convert_test SOURCES convert_test.cc LINK markerless_pipeline)
@@ -43,4 +47,13 @@ markerless_add_test(pipeline points_overlay_pipeline_test SOURCES points_overlay
 if(TARGET pipeline_points_overlay_pipeline_test)
   target_compile_definitions(pipeline_points_overlay_pipeline_test PRIVATE
     MARKERLESS_TESTDATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/testdata")
+endif()
+# The viewer page in headless Chromium (Debian's chromium package, scripts/install_dependencies.sh).
+find_program(MARKERLESS_CHROMIUM NAMES chromium chromium-browser)
+if(NOT MARKERLESS_CHROMIUM)
+  message(FATAL_ERROR "chromium is needed for the viewer's test: run scripts/install_dependencies.sh")
+endif()
+markerless_add_test(pipeline view_pipeline_test SOURCES view_pipeline_test.cc LINK markerless_pipeline markerless_synth_testing nlohmann_json::nlohmann_json)
+if(TARGET pipeline_view_pipeline_test)
+  target_compile_definitions(pipeline_view_pipeline_test PRIVATE MARKERLESS_CHROMIUM="${MARKERLESS_CHROMIUM}")
 endif()
