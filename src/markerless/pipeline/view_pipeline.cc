@@ -12,6 +12,7 @@
 #include "markerless/io/capture.h"
 #include "markerless/io/result_exports.h"
 #include "markerless/io/tracking_result.h"
+#include "markerless/util/base64.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
 #include "markerless/util/require.h"
@@ -22,23 +23,6 @@ namespace fs = std::filesystem;
 using Json = nlohmann::json;
 
 namespace {
-
-constexpr char kBase64Alphabet[] =
-    "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-
-std::string Base64(const std::string& bytes) {
-  std::string out;
-  out.reserve((bytes.size() + 2) / 3 * 4);
-  for (std::size_t i = 0; i < bytes.size(); i += 3) {
-    const std::size_t n = std::min<std::size_t>(3, bytes.size() - i);
-    uint32_t v = 0;
-    for (std::size_t k = 0; k < 3; ++k)
-      v = (v << 8) | (k < n ? static_cast<unsigned char>(bytes[i + k]) : 0u);
-    for (std::size_t k = 0; k < 4; ++k)
-      out.push_back(k <= n ? kBase64Alphabet[(v >> (18 - 6 * k)) & 63] : '=');
-  }
-  return out;
-}
 
 Json Point(const Eigen::Vector3d& p) { return Json::array({p.x(), p.y(), p.z()}); }
 
@@ -144,7 +128,7 @@ ViewPipelineSummary RunViewPipeline(const ViewPipelineOptions& options) {
   data["title"] = options.result.filename().string();
   data["frame_rate_hz"] = result.info.frame_rate_hz;
   data["frames"] = result.frames;
-  data["glb"] = Base64(glb);
+  data["glb"] = EncodeBase64(glb);
   data["joint_names"] = result.joints.joint_names;
   data["truth"] = nullptr;
   data["errors_mm"] = nullptr;

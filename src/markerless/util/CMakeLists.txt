@@ -1,5 +1,5 @@
 markerless_add_library(util
-  SOURCES error.cc random.cc progress.cc file_util.cc data_path.cc staged_directory.cc parallel.cc
+  SOURCES error.cc random.cc progress.cc file_util.cc base64.cc data_path.cc staged_directory.cc parallel.cc
   PUBLIC_LINK fmt::fmt
   PRIVATE_LINK TBB::tbb Threads::Threads)
 # The random draws are bit-exact only if every floating-point operation is rounded as written:
@@ -18,6 +18,7 @@ endif()
 
 markerless_add_test(util random_test SOURCES random_test.cc LINK markerless_util)
 markerless_add_test(util file_util_test SOURCES file_util_test.cc LINK markerless_util)
+markerless_add_test(util base64_test SOURCES base64_test.cc LINK markerless_util)
 markerless_add_test(util parallel_test SOURCES parallel_test.cc LINK markerless_util)
 markerless_add_test(util staged_directory_test SOURCES staged_directory_test.cc LINK markerless_util)
 markerless_add_benchmark(util random_benchmark SOURCES random_benchmark.cc LINK markerless_util)
