@@ -2,6 +2,9 @@
 # Installs every build and run dependency of Markerless from Debian 12's packages (the viewer's
 # three.js and esbuild come from the npm registry at build time: src/markerless/viewer/).
 # Safe to run again: apt skips what is installed. Needs root (or sudo).
+#   scripts/install_dependencies.sh           what the tool needs (scripts/demo.sh)
+#   scripts/install_dependencies.sh --tests   also what only the tests need: Chromium, for the
+#                                             viewer's headless test (scripts/test.sh, tsan.sh)
 set -euo pipefail
 
 packages=(
@@ -11,8 +14,13 @@ packages=(
   libopencv-calib3d-dev libopencv-video-dev
   libtomlplusplus-dev libtbb-dev libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox
-  chromium
 )
+if [ "${1:-}" = "--tests" ]; then
+  packages+=(chromium)
+elif [ $# -gt 0 ]; then
+  echo "install_dependencies: unknown argument '$1' (only --tests)" >&2
+  exit 2
+fi
 # The viewer's script is bundled with npm (src/markerless/viewer/). A machine that already has node
 # and npm (e.g. from NodeSource) keeps them: Debian's npm would pull Debian's nodejs over them.
 if ! command -v npm >/dev/null || ! command -v node >/dev/null; then

@@ -7,7 +7,7 @@
 # Suppressions: scripts/tsan_suppressions.txt (each one justified there).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-"$root/scripts/install_dependencies.sh"
+"$root/scripts/install_dependencies.sh" --tests
 build_dir="${MARKERLESS_TSAN_BUILD_DIR:-$root/build-tsan}"
 # test binary : gtest filter (the multi-threaded tests; the whole tracker suite takes ~10 min
 # under TSan, its thread-count comparison covers every parallel loop of the tracker).

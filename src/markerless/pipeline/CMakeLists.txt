@@ -48,12 +48,14 @@ if(TARGET pipeline_points_overlay_pipeline_test)
   target_compile_definitions(pipeline_points_overlay_pipeline_test PRIVATE
     MARKERLESS_TESTDATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/testdata")
 endif()
-# The viewer page in headless Chromium (Debian's chromium package, scripts/install_dependencies.sh).
-find_program(MARKERLESS_CHROMIUM NAMES chromium chromium-browser)
-if(NOT MARKERLESS_CHROMIUM)
-  message(FATAL_ERROR "chromium is needed for the viewer's test: run scripts/install_dependencies.sh")
-endif()
-markerless_add_test(pipeline view_pipeline_test SOURCES view_pipeline_test.cc LINK markerless_pipeline markerless_synth_testing nlohmann_json::nlohmann_json)
-if(TARGET pipeline_view_pipeline_test)
+# The viewer page in headless Chromium (Debian's chromium package,
+# scripts/install_dependencies.sh --tests).
+if(MARKERLESS_BUILD_TESTS)
+  find_program(MARKERLESS_CHROMIUM NAMES chromium chromium-browser)
+  if(NOT MARKERLESS_CHROMIUM)
+    message(FATAL_ERROR "chromium is needed for the viewer's test: run "
+                        "scripts/install_dependencies.sh --tests")
+  endif()
+  markerless_add_test(pipeline view_pipeline_test SOURCES view_pipeline_test.cc LINK markerless_pipeline markerless_synth_testing nlohmann_json::nlohmann_json)
   target_compile_definitions(pipeline_view_pipeline_test PRIVATE MARKERLESS_CHROMIUM="${MARKERLESS_CHROMIUM}")
 endif()
