@@ -122,8 +122,7 @@ void DarkenRect(cv::Mat& mat, cv::Rect rect) {
 
 // Legend at the top-left corner: a colour swatch and a name per entry.
 void DrawLegend(cv::Mat& mat, double scale, bool show_truth, cv::Point corner) {
-  std::vector<std::pair<std::string, OverlayColour>> entries = {{"tracked", kTrackedColour}};
-  if (show_truth) entries.push_back({"ground truth", kTruthColour});
+  const std::vector<LegendEntry> entries = TrackedLegend(show_truth);
   int baseline = 0;
   const int thickness = std::max(1, static_cast<int>(std::lround(scale * 2)));
   const cv::Size text_size =
@@ -314,6 +313,12 @@ void DrawStickFigure(const Camera& camera, const EvalJointArray& joints, Overlay
   }
 }
 
+std::vector<LegendEntry> TrackedLegend(bool show_truth) {
+  std::vector<LegendEntry> entries = {{"tracked", kTrackedColour}};
+  if (show_truth) entries.push_back({"ground truth", kTruthColour});
+  return entries;
+}
+
 int DrawPoints(const Camera& camera, const std::vector<Eigen::Vector3d>& points,
                OverlayColour colour, int radius_px, RgbImage* image) {
   CheckImageSize(*image, camera.width, camera.height, "overlay of camera " + camera.name);
@@ -371,7 +376,8 @@ RgbImage DownscaleImage(const RgbImage& image, double scale) {
 
 RgbImage MakeContactSheet(const std::vector<std::vector<RgbImage>>& tiles,
                           const std::vector<std::string>& column_names,
-                          const std::vector<std::string>& row_labels, bool show_truth) {
+                          const std::vector<std::string>& row_labels,
+                          const std::vector<LegendEntry>& legend) {
   const int rows = static_cast<int>(tiles.size());
   const int columns = static_cast<int>(column_names.size());
   if (static_cast<int>(row_labels.size()) != rows)
@@ -395,11 +401,9 @@ RgbImage MakeContactSheet(const std::vector<std::vector<RgbImage>>& tiles,
   const double scale = 0.4;
   // Header line 1: the legend in one row (swatch + name per entry); line 2: column names.
   {
-    std::vector<std::pair<std::string, OverlayColour>> entries = {{"tracked", kTrackedColour}};
-    if (show_truth) entries.push_back({"ground truth", kTruthColour});
     int lx = kContactSheetGapPx;
     const int mid = 9;
-    for (const auto& [name, colour] : entries) {
+    for (const auto& [name, colour] : legend) {
       cv::line(mat, cv::Point(lx, mid), cv::Point(lx + 16, mid), ToScalar(colour), 3, cv::LINE_AA);
       lx += 20;
       int baseline = 0;
@@ -677,7 +681,7 @@ OverlaySummary WriteOverlays(const Capture& capture, const TrackingResult& resul
     row_labels.push_back(std::move(label));
   }
   const RgbImage sheet = MakeContactSheet(tiles, summary.cameras, row_labels,
-                                          !truth_joints.empty() || truth_masks);
+                                          TrackedLegend(!truth_joints.empty() || truth_masks));
   WritePng(out_dir / "contact_sheet.png", sheet);
   summary.sheet_width = sheet.width;
   summary.sheet_height = sheet.height;

@@ -128,9 +128,15 @@ class BodySilhouetteRenderer {
   DofLayout layout_;
 };
 
+// A legend entry: a name and its colour.
+using LegendEntry = std::pair<std::string, OverlayColour>;
+// "tracked" (kTrackedColour), and "ground truth" (kTruthColour) when show_truth.
+std::vector<LegendEntry> TrackedLegend(bool show_truth);
+
 // The contact sheet: tiles[row][column] (rows = frames, columns = cameras; an empty image leaves
-// its cell blank) on a dark background; a header with a legend line (tracked / ground truth when
-// show_truth) and the column_names above the columns; row_labels drawn on the first tile of each row.
+// its cell blank) on a dark background; a header with a legend line (`legend`, e.g.
+// TrackedLegend) and the column_names above the columns; row_labels drawn on the first tile of
+// each row.
 // Size: width = gap + sum_c (W_c + gap), height = header + sum_r (H_r + gap), with W_c the widest
 // tile of column c, H_r the tallest of row r, gap = kContactSheetGapPx, header =
 // kContactSheetHeaderPx. InvalidInputError for ragged rows or names of the wrong count.
@@ -138,7 +144,8 @@ inline constexpr int kContactSheetGapPx = 6;
 inline constexpr int kContactSheetHeaderPx = 40;
 RgbImage MakeContactSheet(const std::vector<std::vector<RgbImage>>& tiles,
                           const std::vector<std::string>& column_names,
-                          const std::vector<std::string>& row_labels, bool show_truth);
+                          const std::vector<std::string>& row_labels,
+                          const std::vector<LegendEntry>& legend);
 
 // Box-filtered downscale (OpenCV INTER_AREA) to round(scale * size) (at least 1 x 1 pixel).
 RgbImage DownscaleImage(const RgbImage& image, double scale);

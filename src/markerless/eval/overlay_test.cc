@@ -213,7 +213,7 @@ TEST(ContactSheetTest, SizeAndTilePlacementFollowTheLayout) {
       }
       tiles[r].push_back(tile);
     }
-  const RgbImage sheet = MakeContactSheet(tiles, {"a", "b", "c"}, {"", ""}, true);
+  const RgbImage sheet = MakeContactSheet(tiles, {"a", "b", "c"}, {"", ""}, TrackedLegend(true));
   const int g = kContactSheetGapPx;
   EXPECT_EQ(sheet.width, g + (40 + g) + (30 + g) + (50 + g));
   EXPECT_EQ(sheet.height, kContactSheetHeaderPx + (20 + g) + (35 + g));
@@ -230,8 +230,8 @@ TEST(ContactSheetTest, SizeAndTilePlacementFollowTheLayout) {
     }
     y += heights[r] + g;
   }
-  EXPECT_THROW(MakeContactSheet(tiles, {"a", "b"}, {"", ""}, true), InvalidInputError);
-  EXPECT_THROW(MakeContactSheet(tiles, {"a", "b", "c"}, {""}, true), InvalidInputError);
+  EXPECT_THROW(MakeContactSheet(tiles, {"a", "b"}, {"", ""}, TrackedLegend(true)), InvalidInputError);
+  EXPECT_THROW(MakeContactSheet(tiles, {"a", "b", "c"}, {""}, TrackedLegend(true)), InvalidInputError);
 }
 
 TEST(DownscaleImageTest, AveragesBoxes) {

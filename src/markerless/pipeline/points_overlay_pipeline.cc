@@ -73,7 +73,8 @@ PointsOverlaySummary RunPointsOverlayPipeline(const PointsOverlayOptions& option
     }
   }
   WritePng(staged.staging() / "contact_sheet.png",
-           MakeContactSheet(tiles, summary.cameras, row_labels, /*show_truth=*/false));
+           MakeContactSheet(tiles, summary.cameras, row_labels,
+                            {{options.joints.filename().string(), colour}}));
   staged.Commit();
   return summary;
 }
