@@ -738,9 +738,9 @@ void ReadMesh(const GltfFile& file, const Json& extras, BodyModel* body) {
 
 namespace {
 
-// Writes the document and buffer as .gltf (buffer embedded as base64) or .glb, atomically.
-void WriteGltfFile(const std::filesystem::path& path, const std::string& extension,
-                   const BodyModel& body, Json doc, const std::string& bin) {
+// The file's bytes: .gltf text with the buffer embedded as base64, or a .glb container.
+std::string GltfFileBytes(const std::string& extension, const BodyModel& body, Json doc,
+                          const std::string& bin) {
   std::string json_text;
   try {
     if (extension == ".gltf") {
@@ -753,31 +753,52 @@ void WriteGltfFile(const std::filesystem::path& path, const std::string& extensi
     MARKERLESS_THROW(InvalidInputError, "body '{}' cannot be written as glTF JSON: {}", body.name,
                      e.what());
   }
-  if (extension == ".gltf") {
-    WriteFileAtomically(path, [&](std::ostream& out) { out << json_text << '\n'; });
-    return;
-  }
+  if (extension == ".gltf") return json_text + '\n';
   while (json_text.size() % 4 != 0) json_text.push_back(' ');
   MARKERLESS_CHECK(28 + json_text.size() + bin.size() <= std::numeric_limits<uint32_t>::max(),
                    "body '{}' is too large for a GLB file ({} bytes)", body.name,
                    28 + json_text.size() + bin.size());
-  WriteFileAtomically(
-      path,
-      [&](std::ostream& out) {
-        std::string header;
-        const auto total = static_cast<uint32_t>(12 + 8 + json_text.size() + 8 + bin.size());
-        AppendPod(&header, kGlbMagic);
-        AppendPod(&header, uint32_t{2});
-        AppendPod(&header, total);
-        AppendPod(&header, static_cast<uint32_t>(json_text.size()));
-        AppendPod(&header, kChunkJson);
-        out << header << json_text;
-        header.clear();
-        AppendPod(&header, static_cast<uint32_t>(bin.size()));
-        AppendPod(&header, kChunkBin);
-        out << header << bin;
-      },
-      /*binary=*/true);
+  std::string bytes;
+  bytes.reserve(28 + json_text.size() + bin.size());
+  const auto total = static_cast<uint32_t>(12 + 8 + json_text.size() + 8 + bin.size());
+  AppendPod(&bytes, kGlbMagic);
+  AppendPod(&bytes, uint32_t{2});
+  AppendPod(&bytes, total);
+  AppendPod(&bytes, static_cast<uint32_t>(json_text.size()));
+  AppendPod(&bytes, kChunkJson);
+  bytes += json_text;
+  AppendPod(&bytes, static_cast<uint32_t>(bin.size()));
+  AppendPod(&bytes, kChunkBin);
+  bytes += bin;
+  return bytes;
+}
+
+void WriteGltfFile(const std::filesystem::path& path, const std::string& extension,
+                   const BodyModel& body, Json doc, const std::string& bin) {
+  const std::string bytes = GltfFileBytes(extension, body, std::move(doc), bin);
+  WriteFileAtomically(path, [&](std::ostream& out) { out << bytes; },
+                      /*binary=*/extension == ".glb");
+}
+
+// InvalidInputError naming `name` for an animation SaveAnimatedBody cannot write.
+void CheckAnimation(const std::string& name, const BodyModel& body,
+                    const BodyAnimation& animation) {
+  MARKERLESS_REQUIRE(animation.frame_rate_hz > 0.0 && std::isfinite(animation.frame_rate_hz),
+                     "{}: animation rate {} must be > 0", name, animation.frame_rate_hz);
+  MARKERLESS_REQUIRE(!animation.frames.empty(), "{}: the animation has no frames", name);
+  for (std::size_t k = 0; k < animation.frames.size(); ++k) {
+    MARKERLESS_REQUIRE(animation.frames[k].size() == body.skeleton.NumChannels(),
+                       "{}: animation frame {} has {} values, the skeleton {} channels", name, k,
+                       animation.frames[k].size(), body.skeleton.NumChannels());
+    MARKERLESS_REQUIRE(animation.frames[k].allFinite(),
+                       "{}: animation frame {} holds a non-finite value", name, k);
+  }
+  MARKERLESS_REQUIRE(body.skeleton.NumChannels() > 0,
+                     "{}: the skeleton has no channels to animate", name);
+  const Eigen::Matrix3d& r = animation.file_from_world;
+  MARKERLESS_REQUIRE(r.allFinite() && (r.transpose() * r - Eigen::Matrix3d::Identity()).norm() < 1e-6 &&
+                         r.determinant() > 0.0,
+                     "{}: file_from_world is not a rotation", name);
 }
 
 std::string CheckedBodyExtension(const std::filesystem::path& path, const BodyModel& body) {
@@ -802,28 +823,21 @@ void SaveBody(const std::filesystem::path& path, const BodyModel& body) {
 void SaveAnimatedBody(const std::filesystem::path& path, const BodyModel& body,
                       const BodyAnimation& animation) {
   const std::string extension = CheckedBodyExtension(path, body);
-  const std::string name = path.filename().string();
-  MARKERLESS_REQUIRE(animation.frame_rate_hz > 0.0 && std::isfinite(animation.frame_rate_hz),
-                     "{}: animation rate {} must be > 0", name, animation.frame_rate_hz);
-  MARKERLESS_REQUIRE(!animation.frames.empty(), "{}: the animation has no frames", name);
-  for (std::size_t k = 0; k < animation.frames.size(); ++k) {
-    MARKERLESS_REQUIRE(animation.frames[k].size() == body.skeleton.NumChannels(),
-                       "{}: animation frame {} has {} values, the skeleton {} channels", name, k,
-                       animation.frames[k].size(), body.skeleton.NumChannels());
-    MARKERLESS_REQUIRE(animation.frames[k].allFinite(),
-                       "{}: animation frame {} holds a non-finite value", name, k);
-  }
-  const Skeleton& skeleton = body.skeleton;
-  MARKERLESS_REQUIRE(skeleton.NumChannels() > 0, "{}: the skeleton has no channels to animate",
-                     name);
-  const Eigen::Matrix3d& r = animation.file_from_world;
-  MARKERLESS_REQUIRE(r.allFinite() && (r.transpose() * r - Eigen::Matrix3d::Identity()).norm() < 1e-6 &&
-                         r.determinant() > 0.0,
-                     "{}: file_from_world is not a rotation", name);
+  CheckAnimation(path.filename().string(), body, animation);
   Json doc;
   std::string bin;
   BuildGltf(body, &animation, &doc, &bin);
   WriteGltfFile(path, extension, body, std::move(doc), bin);
+}
+
+std::string AnimatedBodyGlb(const BodyModel& body, const BodyAnimation& animation) {
+  body.Validate();
+  MARKERLESS_CHECK(body.bind_frame.allFinite(), "body '{}' has a non-finite bind frame", body.name);
+  CheckAnimation(body.name.empty() ? std::string("body") : body.name, body, animation);
+  Json doc;
+  std::string bin;
+  BuildGltf(body, &animation, &doc, &bin);
+  return GltfFileBytes(".glb", body, std::move(doc), bin);
 }
 
 BodyModel LoadBody(const std::filesystem::path& path) {

@@ -70,5 +70,7 @@ struct BodyAnimation {
 // non-finite value, a non-rotation file_from_world.
 void SaveAnimatedBody(const std::filesystem::path& path, const BodyModel& body,
                       const BodyAnimation& animation);
+// The bytes of the .glb file SaveAnimatedBody writes, in memory (e.g. to embed in a page).
+std::string AnimatedBodyGlb(const BodyModel& body, const BodyAnimation& animation);
 
 }  // namespace markerless

@@ -616,30 +616,26 @@ Capture Capture::Open(const fs::path& dir, const CaptureOpenOptions& options) {
         VideoReader reader(first);
         width = reader.width();
         height = reader.height();
-        if (!sequence->Shifted() && reader.frame_count() != count) {
+        // The video holds exactly frame_count frames, or, for a range of it, at least up to the
+        // range's last frame (needed = count when the sequence is not ranged).
+        const bool exact = !sequence->Shifted();
+        const int needed = sequence->FileFrame(camera.name, count - 1) + 1;
+        if (exact ? reader.frame_count() != needed : reader.frame_count() < needed) {
           // The container's count may be approximate: count by decoding before complaining.
           int decoded = 0;
           RgbImage frame;
-          while (decoded <= count && reader.Read(&frame)) ++decoded;
-          if (decoded != count)
+          while (decoded <= needed && reader.Read(&frame)) ++decoded;
+          if (exact && decoded != needed)
             MARKERLESS_THROW(
                 InvalidInputError, "{}: camera {}: video {} has {} frames, {}.frame_count is {}",
                 prefix, camera.name, first.string(),
                 decoded > count ? fmt::format("more than {}", count) : std::to_string(decoded), key,
                 count);
-        } else if (sequence->Shifted()) {
-          // A range of the video: it must reach the range's last frame.
-          const int needed = sequence->FileFrame(camera.name, count - 1) + 1;
-          if (reader.frame_count() < needed) {
-            int decoded = 0;
-            RgbImage frame;
-            while (decoded < needed && reader.Read(&frame)) ++decoded;
-            if (decoded < needed)
-              MARKERLESS_THROW(InvalidInputError,
-                               "{}: camera {}: video {} has {} frames, {} needs frames {}..{}",
-                               prefix, camera.name, first.string(), decoded, key,
-                               sequence->FileFrame(camera.name, 0), needed - 1);
-          }
+          if (!exact && decoded < needed)
+            MARKERLESS_THROW(InvalidInputError,
+                             "{}: camera {}: video {} has {} frames, {} needs frames {}..{}",
+                             prefix, camera.name, first.string(), decoded, key,
+                             sequence->FileFrame(camera.name, 0), needed - 1);
         }
       }
       if (width != camera.width || height != camera.height)

@@ -4,7 +4,6 @@
 
 #include <cmath>
 
-#include "markerless/io/body_file.h"
 #include "markerless/io/c3d.h"
 #include "markerless/io/trc.h"
 #include "markerless/util/file_util.h"
@@ -54,13 +53,23 @@ Eigen::Matrix3d TrcFromWorld(const Eigen::Vector3d& world_up) {
   return pose2sim;
 }
 
-MarkerTrajectories ResultJointTrajectories(const TrackingResult& result,
+BodyAnimation ResultAnimation(const TrackingResult& result, const Eigen::Vector3d& world_up) {
+  BodyAnimation animation;
+  animation.name = "tracked";
+  animation.frame_rate_hz = result.info.frame_rate_hz;
+  animation.file_from_world = RotationTakingUpTo(world_up, Eigen::Vector3d::UnitY());
+  for (const Eigen::VectorXd& state : result.states)
+    result.body.layout.FrameFromState(state, &animation.frames.emplace_back());
+  return animation;
+}
+
+MarkerTrajectories ResultJointTrajectories(const GroundTruthJoints& joints,
                                            const Eigen::Matrix3d& file_from_world) {
   MarkerTrajectories trajectories;
-  trajectories.frame_rate_hz = result.info.frame_rate_hz;
+  trajectories.frame_rate_hz = joints.frame_rate_hz;
   trajectories.units = "m";
-  trajectories.marker_names = result.joints.joint_names;
-  for (const auto& frame : result.joints.positions) {
+  trajectories.marker_names = joints.joint_names;
+  for (const auto& frame : joints.positions) {
     auto& out = trajectories.positions.emplace_back();
     for (const Eigen::Vector3d& p : frame) out.push_back(file_from_world * p);
   }
@@ -99,6 +108,12 @@ MarkerTrajectories ReadJointsFileInWorld(const std::filesystem::path& path,
 
 void WriteResultExport(const std::filesystem::path& path, ExportFormat format,
                        const TrackingResult& result, const Eigen::Vector3d& world_up) {
+  WriteResultExport(path, format, result, result.joints, world_up);
+}
+
+void WriteResultExport(const std::filesystem::path& path, ExportFormat format,
+                       const TrackingResult& result, const GroundTruthJoints& joints,
+                       const Eigen::Vector3d& world_up) {
   MARKERLESS_REQUIRE(!result.states.empty(), "{}: the result has no tracked frames to export",
                      path.string());
   const int first_frame_number = result.info.first_frame + 1;
@@ -107,20 +122,14 @@ void WriteResultExport(const std::filesystem::path& path, ExportFormat format,
       const std::string extension = LowerExtension(path);
       MARKERLESS_REQUIRE(extension == ".glb" || extension == ".gltf",
                          "{}: a glTF export ends in .glb or .gltf", path.string());
-      BodyAnimation animation;
-      animation.name = "tracked";
-      animation.frame_rate_hz = result.info.frame_rate_hz;
-      animation.file_from_world = RotationTakingUpTo(world_up, Eigen::Vector3d::UnitY());
-      for (const Eigen::VectorXd& state : result.states)
-        result.body.layout.FrameFromState(state, &animation.frames.emplace_back());
-      SaveAnimatedBody(path, result.body, animation);
+      SaveAnimatedBody(path, result.body, ResultAnimation(result, world_up));
       return;
     }
     case ExportFormat::kTrc: {
       TrcWriteOptions options;
       options.units = "mm";
       options.first_frame_number = first_frame_number;
-      WriteTrc(path, ResultJointTrajectories(result, TrcFromWorld(world_up)), options);
+      WriteTrc(path, ResultJointTrajectories(joints, TrcFromWorld(world_up)), options);
       return;
     }
     case ExportFormat::kC3d: {
@@ -129,7 +138,7 @@ void WriteResultExport(const std::filesystem::path& path, ExportFormat format,
       options.first_frame_number = first_frame_number;
       options.description = "tracked joint (markerless)";
       WriteC3d(path,
-               ResultJointTrajectories(result, RotationTakingUpTo(world_up, Eigen::Vector3d::UnitZ())),
+               ResultJointTrajectories(joints, RotationTakingUpTo(world_up, Eigen::Vector3d::UnitZ())),
                options);
       return;
     }

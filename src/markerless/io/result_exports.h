@@ -26,6 +26,7 @@
 #include <string_view>
 #include <vector>
 
+#include "markerless/io/body_file.h"
 #include "markerless/io/tracking_result.h"
 #include "markerless/io/trc.h"
 
@@ -44,11 +45,15 @@ std::string DefaultExportFileName(ExportFormat format);
 Eigen::Matrix3d RotationTakingUpTo(const Eigen::Vector3d& world_up,
                                    const Eigen::Vector3d& target_up);
 
+// The glTF export's animation of a result: its states as skeleton frames at the result's rate,
+// with the "world" node turning world_up onto +Y (above).
+BodyAnimation ResultAnimation(const TrackingResult& result, const Eigen::Vector3d& world_up);
+
 // TRC axes from world axes (above).
 Eigen::Matrix3d TrcFromWorld(const Eigen::Vector3d& world_up);
 
-// The 15 evaluation joints of a result as trajectories in `file_from_world` axes, metres.
-MarkerTrajectories ResultJointTrajectories(const TrackingResult& result,
+// Joints (a result's 15) as trajectories in `file_from_world` axes, metres.
+MarkerTrajectories ResultJointTrajectories(const GroundTruthJoints& joints,
                                            const Eigen::Matrix3d& file_from_world);
 
 // Reads a joints file of any tool into the world axes of a capture whose up is `world_up`, by
@@ -59,10 +64,15 @@ MarkerTrajectories ResultJointTrajectories(const TrackingResult& result,
 MarkerTrajectories ReadJointsFileInWorld(const std::filesystem::path& path,
                                          const Eigen::Vector3d& world_up);
 
-// Writes one export of `result` to `path` (atomically) with the axes above for `world_up`.
+// Writes one export of `result` to `path` (atomically) with the axes above for `world_up`; the
+// TRC and C3D points are `joints` (the result's 15 joints; the overload without it takes
+// result.joints).
 // InvalidInputError for a result without frames (nothing to animate), a zero or non-finite
 // world_up, or a glTF path that does not end in .glb / .gltf.
 void WriteResultExport(const std::filesystem::path& path, ExportFormat format,
                        const TrackingResult& result, const Eigen::Vector3d& world_up);
+void WriteResultExport(const std::filesystem::path& path, ExportFormat format,
+                       const TrackingResult& result, const GroundTruthJoints& joints,
+                       const Eigen::Vector3d& world_up);
 
 }  // namespace markerless

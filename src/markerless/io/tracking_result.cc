@@ -468,22 +468,13 @@ void WriteTrackingResult(const fs::path& dir, const TrackingResult& result) {
     joints_trc.clear();
     joints_c3d.clear();
   }
-  TrackingResult with_joints;  // WriteResultExport reads the joints from a TrackingResult
-  const TrackingResult* exported = &result;
-  if (joints != &result.joints) {
-    with_joints.info = result.info;
-    with_joints.states = result.states;
-    with_joints.body = result.body;
-    with_joints.joints = *joints;
-    exported = &with_joints;
-  }
   // An export a format cannot hold (e.g. C3D beyond 65535 frames) is left out ("" in
   // result.json), never the reason a run's other files are lost.
   for (auto [name, format] : {std::pair{&motion_gltf, ExportFormat::kGltf},
                               {&joints_trc, ExportFormat::kTrc}, {&joints_c3d, ExportFormat::kC3d}}) {
     if (name->empty()) continue;
     try {
-      WriteResultExport(dir / *name, format, *exported, *info.world_up);
+      WriteResultExport(dir / *name, format, result, *joints, *info.world_up);
     } catch (const InvalidInputError&) {
       name->clear();
     }

@@ -25,12 +25,6 @@ namespace {
 constexpr std::string_view kCamera = "{camera}";
 constexpr std::string_view kFrame = "{frame}";
 
-std::string Replace(std::string text, std::string_view from, std::string_view to) {
-  for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
-    text.replace(at, from.size(), to);
-  return text;
-}
-
 // A recording pattern: kind and checks of its placeholders.
 struct Pattern {
   std::string text;
@@ -41,13 +35,10 @@ Pattern CheckPattern(const std::string& text, const char* flag) {
   MARKERLESS_REQUIRE(!text.empty(), "{} is empty", flag);
   MARKERLESS_REQUIRE(text.find(kCamera) != std::string::npos,
                      "{} '{}' has no {{camera}} (e.g. videos/{{camera}}.mp4)", flag, text);
-  const std::string rest = Replace(Replace(text, kCamera, ""), kFrame, "");
-  MARKERLESS_REQUIRE(rest.find_first_of("{}") == std::string::npos,
+  MARKERLESS_REQUIRE(ExpandFramePattern(text, "", 0).find_first_of("{}") == std::string::npos,
                      "{} '{}' has a brace that is not {{camera}} or {{frame}}", flag, text);
   return Pattern{text, text.find(kFrame) != std::string::npos};
 }
-
-std::string Frame6(int frame) { return fmt::format("{:06d}", frame); }
 
 // Probes camera `name`'s recording: frames counted by decoding (videos) or by consecutive files
 // (images, from 000000 or 000001), its rate and frame size. *first_index: the first image index.
@@ -55,10 +46,9 @@ ImportedCamera ProbeRecording(const Pattern& pattern, const std::string& name, c
                               int* first_index) {
   ImportedCamera camera;
   camera.name = name;
-  const std::string with_camera = Replace(pattern.text, kCamera, name);
   *first_index = 0;
   if (!pattern.images) {
-    camera.recording = with_camera;
+    camera.recording = ExpandFramePattern(pattern.text, name, 0);
     if (!fs::is_regular_file(camera.recording))
       MARKERLESS_THROW(IoError, "camera {}: the {} {} is missing", name, what,
                        camera.recording.string());
@@ -72,7 +62,7 @@ ImportedCamera ProbeRecording(const Pattern& pattern, const std::string& name, c
                        what, camera.recording.string());
     return camera;
   }
-  auto image = [&](int index) { return fs::path(Replace(with_camera, kFrame, Frame6(index))); };
+  auto image = [&](int index) { return fs::path(ExpandFramePattern(pattern.text, name, index)); };
   if (!fs::is_regular_file(image(0)) && fs::is_regular_file(image(1))) *first_index = 1;
   camera.recording = image(*first_index);
   if (!fs::is_regular_file(camera.recording))
@@ -165,7 +155,7 @@ ImportPipelineSummary RunImportPipeline(const ImportPipelineOptions& options) {
     MARKERLESS_REQUIRE(rig.Find(name) != nullptr,
                        "{} is a recording of camera '{}', which the calibration {} does not have "
                        "(it has {}); calibrate it, or leave the file out of the folder",
-                       Replace(recordings.text, kCamera, name), name,
+                       ExpandFramePattern(recordings.text, name, 0), name,
                        options.calibration.string(), Join(calibrated));
 
   ImportPipelineSummary summary;

@@ -14,14 +14,6 @@ namespace markerless {
 
 namespace fs = std::filesystem;
 
-std::vector<std::optional<Eigen::Vector2d>> ProjectPoints(
-    const Camera& camera, const std::vector<Eigen::Vector3d>& points) {
-  std::vector<std::optional<Eigen::Vector2d>> pixels;
-  for (const Eigen::Vector3d& p : points)
-    pixels.push_back(p.allFinite() ? camera.Project(p) : std::nullopt);
-  return pixels;
-}
-
 std::string PointsOverlaySummary::ToString() const {
   return fmt::format("drew {} frames x {} cameras; {} of {} points inside the images ({:.1f}%); "
                      "overlays in {}",

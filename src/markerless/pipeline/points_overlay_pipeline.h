@@ -9,13 +9,10 @@
 //   contact_sheet.png     cameras (columns) x drawn frames (rows), downscaled by sheet_scale
 #pragma once
 
-#include <Eigen/Core>
-
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
-
-#include "markerless/camera/camera.h"
 
 namespace markerless {
 
@@ -38,10 +35,6 @@ struct PointsOverlaySummary {
   std::int64_t points_valid = 0;  // the file's non-missing points, times the cameras
   std::string ToString() const;
 };
-
-// Capture frame f's points of `joints` in pixels of `camera` (nullopt: missing, behind the camera).
-std::vector<std::optional<Eigen::Vector2d>> ProjectPoints(const Camera& camera,
-                                                          const std::vector<Eigen::Vector3d>& points);
 
 PointsOverlaySummary RunPointsOverlayPipeline(const PointsOverlayOptions& options);
 

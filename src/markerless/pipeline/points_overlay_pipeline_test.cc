@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "markerless/io/capture.h"
@@ -83,8 +84,10 @@ BoxScore ScoreAgainstBoxes(const Capture& capture, const MarkerTrajectories& poi
   BoxScore score;
   for (const PersonBox& box : ReadBoxes()) {
     const Camera& camera = capture.rig().Get(box.camera);
-    for (const auto& pixel : ProjectPoints(camera, points.positions.at(box.frame))) {
+    for (const Eigen::Vector3d& point : points.positions.at(box.frame)) {
       ++score.total;
+      const std::optional<Eigen::Vector2d> pixel =
+          point.allFinite() ? camera.Project(point) : std::nullopt;
       if (!pixel) continue;
       const double dx = std::max({box.x_min - pixel->x(), pixel->x() - box.x_max, 0.0});
       const double dy = std::max({box.y_min - pixel->y(), pixel->y() - box.y_max, 0.0});

@@ -8,6 +8,7 @@
 #include <optional>
 #include <ostream>
 
+#include "markerless/eval/evaluation.h"
 #include "markerless/io/body_file.h"
 #include "markerless/io/capture.h"
 #include "markerless/io/result_exports.h"
@@ -110,26 +111,15 @@ ViewPipelineSummary RunViewPipeline(const ViewPipelineOptions& options) {
   else if (capture) world_up = capture->manifest().world_up;
   const Eigen::Matrix3d page_from_world = RotationTakingUpTo(world_up, Eigen::Vector3d::UnitY());
 
-  // The animated body, as the glTF export writes it.
-  const fs::path scratch = summary.out.parent_path() / ".markerless-view.partial.glb";
-  if (summary.out.has_parent_path()) fs::create_directories(summary.out.parent_path());
-  std::string glb;
-  try {
-    WriteResultExport(scratch, ExportFormat::kGltf, result, world_up);
-    glb = ReadFileToString(scratch);
-  } catch (...) {
-    std::error_code ignored;
-    fs::remove(scratch, ignored);
-    throw;
-  }
-  fs::remove(scratch);
+  // The animated body, as the glTF export writes it (in memory).
+  const std::string glb = AnimatedBodyGlb(result.body, ResultAnimation(result, world_up));
 
   Json data;
   data["title"] = options.result.filename().string();
   data["frame_rate_hz"] = result.info.frame_rate_hz;
   data["frames"] = result.frames;
   data["glb"] = EncodeBase64(glb);
-  data["joint_names"] = result.joints.joint_names;
+  data["joint_names"] = EvalJointNames();
   data["truth"] = nullptr;
   data["errors_mm"] = nullptr;
   data["cameras"] = Json::array();
@@ -155,24 +145,23 @@ ViewPipelineSummary RunViewPipeline(const ViewPipelineOptions& options) {
       truth.reset();
     }
     if (truth) {
+      // Errors as `markerless eval` defines them: joints matched by name, frames whose truth is
+      // missing excluded (null).
+      const Evaluation evaluation =
+          EvaluateJoints(*truth, result.joints, result.info.first_frame, {}, "ground truth",
+                         "the result's joints");
+      const std::array<int, kNumEvalJoints> truth_index =
+          FindEvalJoints(truth->joint_names, "ground truth");
       Json frames = Json::array(), errors = Json::array();
       for (int k = 0; k < summary.frames; ++k) {
-        const int f = result.frames[k];
         Json row = Json::array();
-        double sum = 0;
-        int valid = 0;
-        for (std::size_t j = 0; j < result.joints.joint_names.size(); ++j) {
-          const Eigen::Vector3d& p = truth->positions.at(f).at(j);
+        for (int index : truth_index) {
+          const Eigen::Vector3d& p = truth->positions[result.frames[k]][index];
           row.push_back(p.allFinite() ? Point(page_from_world * p) : Json(nullptr));
-          if (p.allFinite()) {
-            sum += (result.joints.positions[k][j] - p).norm();
-            ++valid;
-          }
         }
         frames.push_back(row);
-        errors.push_back(valid == static_cast<int>(result.joints.joint_names.size())
-                             ? Json(1e3 * sum / valid)
-                             : Json(nullptr));
+        const FrameEvaluation& frame = evaluation.frames[k];
+        errors.push_back(frame.evaluated ? Json(frame.mpjpe_mm) : Json(nullptr));
       }
       data["truth"] = frames;
       data["errors_mm"] = errors;
