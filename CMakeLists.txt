@@ -15,6 +15,11 @@ endif()
 option(MARKERLESS_BUILD_TESTS "Build the unit tests" ON)
 option(MARKERLESS_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(MARKERLESS_FUZZ "Build the libFuzzer programs (clang; scripts/fuzz.sh)" OFF)
+# Unity builds of the libraries (not of tests or benchmarks): each library's sources compiled in
+# batches of 8 combined translation units (CMake's UNITY_BUILD). A cold build of the tool takes
+# about a third of the CPU time (scripts/demo.sh uses it; .ci/run's AddressSanitizer pass builds
+# and tests it); incremental builds recompile a whole batch, so it is off by default.
+option(MARKERLESS_UNITY_BUILD "Compile the libraries as unity builds" OFF)
 set(MARKERLESS_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address' (ASan+UBSan) or 'thread' (TSan)")
 
 find_program(CCACHE_PROGRAM ccache)

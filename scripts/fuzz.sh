@@ -3,6 +3,8 @@
 # libFuzzer, AddressSanitizer and UndefinedBehaviorSanitizer (Debian's clang).
 #
 #   scripts/fuzz.sh [SECONDS] [TARGET...]    default: 60 s each, every target
+#   MARKERLESS_FUZZ_RUNS=N scripts/fuzz.sh ...  also stop a target after N executions
+#                                               (the README's goal: 1 M executions or 600 s)
 #
 # Each target starts from its seed corpus (src/markerless/fuzz/corpus/<target>/, read only) and
 # grows a working corpus in build-fuzz/corpus/<target>/. A crash, a sanitizer report, an
@@ -43,16 +45,20 @@ for target in "${targets[@]}"; do
   mkdir -p "$corpus" "$artifacts"
   log="$build_dir/fuzz_$target.log"
   status=0
+  runs_flag=()
+  if [ -n "${MARKERLESS_FUZZ_RUNS:-}" ]; then runs_flag=(-runs="$MARKERLESS_FUZZ_RUNS"); fi
+  start=$(date +%s)
   (cd "$build_dir" && "$build_dir/fuzz/fuzz_$target" "$corpus" \
     "$root/src/markerless/fuzz/corpus/$target" -max_total_time="$seconds" -timeout=10 \
     -rss_limit_mb=2048 -malloc_limit_mb=2048 -max_len=131072 -print_final_stats=1 \
-    -artifact_prefix="$artifacts/") > "$log" 2>&1 || status=$?
+    -artifact_prefix="$artifacts/" "${runs_flag[@]}") > "$log" 2>&1 || status=$?
+  elapsed=$(( $(date +%s) - start ))
   executions=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | tail -n 1 | grep -o '[0-9]*$' || true)
   executions="${executions:-0}"
   findings=$(find "$artifacts" -type f | wc -l)
   corpus_size=$(find "$corpus" -type f | wc -l)
-  rate=$(( executions / (seconds > 0 ? seconds : 1) ))
-  echo "| $target | $seconds | $executions | $rate | $corpus_size | $findings |" >> "$report"
+  rate=$(( executions / (elapsed > 0 ? elapsed : 1) ))
+  echo "| $target | $elapsed | $executions | $rate | $corpus_size | $findings |" >> "$report"
   echo "fuzz $target: $executions executions, $findings findings (exit $status; log $log)"
   if [ "$status" -ne 0 ] || [ "$findings" -ne 0 ]; then failed=1; fi
 done

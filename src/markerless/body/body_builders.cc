@@ -15,6 +15,7 @@
 #include "markerless/body/joint_map.h"
 #include "markerless/body/kinematics.h"
 #include "markerless/util/error.h"
+#include "markerless/util/strings.h"
 
 namespace markerless {
 
@@ -22,12 +23,6 @@ namespace {
 
 constexpr double kReferenceHeight = 1.75;  // [m] the stature BodyPartRadii are given for
 constexpr double kMinBoneLength = 1e-6;    // [m]
-
-std::string Lower(std::string_view text) {
-  std::string lower(text);
-  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return lower;
-}
 
 bool Contains(const std::string& text, std::initializer_list<const char*> words) {
   for (const char* word : words)
@@ -37,7 +32,7 @@ bool Contains(const std::string& text, std::initializer_list<const char*> words)
 
 // Canonical H-Anim names (joint_map.h) to the part whose bones start there.
 std::optional<BodyPart> PartFromCanonical(const std::string& name) {
-  const std::string n = Lower(name);
+  const std::string n = ToLowerAscii(name);
   if (Contains(n, {"humanoid_root", "sacroiliac"})) return BodyPart::kPelvis;
   if (n.size() >= 3 && n.rfind("vl", 0) == 0 && std::isdigit(n[2])) return BodyPart::kTorso;
   if (n.size() >= 3 && n.rfind("vt", 0) == 0 && std::isdigit(n[2])) return BodyPart::kChest;
@@ -59,7 +54,7 @@ std::optional<BodyPart> PartFromCanonical(const std::string& name) {
 // Keywords of common joint names (CMU ASF/BVH, MakeHuman, Mixamo-like) for skeletons the
 // canonical table does not map.
 BodyPart PartFromName(const std::string& name) {
-  const std::string n = Lower(name);
+  const std::string n = ToLowerAscii(name);
   if (Contains(n, {"finger", "thumb", "index", "middle", "ring", "pinky", "phalan"}))
     return BodyPart::kFingers;
   if (Contains(n, {"hipjoint"})) return BodyPart::kPelvis;

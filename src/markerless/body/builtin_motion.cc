@@ -4,13 +4,12 @@
 #include <numbers>
 
 #include "markerless/body/kinematics.h"
+#include "markerless/geometry/angles.h"
 #include "markerless/util/error.h"
 
 namespace markerless {
 
 namespace {
-
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 // Writes a desired joint rotation (relative to the joint's rest frame) into the joint's rotation
 // channels by decomposing it in the joint's rotation order; the joint must have all three.
@@ -90,26 +89,26 @@ Motion MakeWalkMotion(const Skeleton& skeleton, const WalkMotionOptions& options
     SetChannel(skeleton, root, DofType::kTx, position.x(), &frame);
     SetChannel(skeleton, root, DofType::kTy, position.y(), &frame);
     SetChannel(skeleton, root, DofType::kTz, position.z(), &frame);
-    const double pelvis_twist = 4.0 * kDeg * std::sin(phase);
+    const double pelvis_twist = 4.0 * kDegree * std::sin(phase);
     SetJointRotation(skeleton, root, AxisRotation(Axis::kY, heading + pelvis_twist), &frame);
     SetJointRotation(skeleton, thorax, AxisRotation(Axis::kY, -1.6 * pelvis_twist), &frame);
 
     for (int side = 0; side < 2; ++side) {
       const double leg_phase = phase + side * std::numbers::pi;
       // Hip flexion (leg forward, +Z) is a negative rotation about X; flexion leads the cycle.
-      const double hip = options.hip_swing_deg * kDeg * std::sin(leg_phase);
-      SetJointRotation(skeleton, femur[side], AxisRotation(Axis::kX, -hip - 4.0 * kDeg), &frame);
+      const double hip = options.hip_swing_deg * kDegree * std::sin(leg_phase);
+      SetJointRotation(skeleton, femur[side], AxisRotation(Axis::kX, -hip - 4.0 * kDegree), &frame);
       // The knee flexes (positive about X) during swing, when the hip moves forward.
       const double swing = std::max(0.0, std::cos(leg_phase));
-      const double knee = (6.0 + options.knee_swing_deg * swing * swing) * kDeg;
+      const double knee = (6.0 + options.knee_swing_deg * swing * swing) * kDegree;
       SetChannel(skeleton, tibia[side], DofType::kRx, knee, &frame);
       // Arms hang ~80 degrees below the T-pose and swing opposite to the leg of their side.
-      const double arm_down = (side == 0 ? -1.0 : 1.0) * 80.0 * kDeg;
-      const double arm_swing = -options.arm_swing_deg * kDeg * std::sin(leg_phase);
+      const double arm_down = (side == 0 ? -1.0 : 1.0) * 80.0 * kDegree;
+      const double arm_swing = -options.arm_swing_deg * kDegree * std::sin(leg_phase);
       SetJointRotation(skeleton, humerus[side],
                        AxisRotation(Axis::kX, arm_swing) * AxisRotation(Axis::kZ, arm_down),
                        &frame);
-      const double elbow = (18.0 + 10.0 * std::max(0.0, -std::sin(leg_phase))) * kDeg;
+      const double elbow = (18.0 + 10.0 * std::max(0.0, -std::sin(leg_phase))) * kDegree;
       SetChannel(skeleton, radius[side], DofType::kRy, side == 0 ? -elbow : elbow, &frame);
     }
     motion.frames.row(f) = frame.transpose();

@@ -2,13 +2,13 @@
 
 #include <numbers>
 
+#include "markerless/geometry/angles.h"
+
 namespace markerless {
 
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
-
-ChannelLimits Degrees(double lower, double upper) { return {lower * kDeg, upper * kDeg}; }
+ChannelLimits Degrees(double lower, double upper) { return {lower * kDegree, upper * kDegree}; }
 
 }  // namespace
 

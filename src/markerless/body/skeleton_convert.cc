@@ -266,4 +266,85 @@ SkeletonMotion ToAsfCompatible(const Skeleton& skeleton, const Motion& motion) {
   return result;
 }
 
+SkeletonMotion AlignHingeAxes(const Skeleton& skeleton, const Motion& motion,
+                              const std::vector<HingeAxis>& hinges,
+                              std::vector<std::pair<int, double>>* aligned) {
+  MARKERLESS_CHECK(motion.frames.cols() == skeleton.NumChannels(),
+                   "the motion has {} values per frame, the skeleton {} channels",
+                   motion.frames.cols(), skeleton.NumChannels());
+  const int num_joints = skeleton.NumJoints();
+  if (aligned) aligned->clear();
+  // World rotation of every joint frame at rest (G_j).
+  std::vector<Eigen::Matrix3d> world_from_joint_rest(num_joints);
+  for (int j = 0; j < num_joints; ++j) {
+    const Joint& joint = skeleton.joint(j);
+    world_from_joint_rest[j] =
+        (joint.parent < 0 ? Eigen::Matrix3d::Identity() : world_from_joint_rest[joint.parent]) *
+        joint.parent_from_joint_rest;
+  }
+  // B per joint (identity where nothing changes).
+  std::vector<Eigen::Matrix3d> alignment(num_joints, Eigen::Matrix3d::Identity());
+  std::vector<char> changed(num_joints, 0);
+  for (const HingeAxis& hinge : hinges) {
+    MARKERLESS_CHECK(hinge.joint >= 0 && hinge.joint < num_joints, "hinge joint {} out of range",
+                     hinge.joint);
+    const Joint& joint = skeleton.joint(hinge.joint);
+    int rotations = 0;
+    for (DofType type : joint.channels) rotations += IsRotation(type) ? 1 : 0;
+    bool child_translates = false;
+    for (int child : skeleton.Children(hinge.joint))
+      for (DofType type : skeleton.joint(child).channels)
+        child_translates = child_translates || !IsRotation(type);
+    if (rotations < 3 || child_translates || changed[hinge.joint]) continue;
+    const Eigen::Vector3d axis =
+        (world_from_joint_rest[hinge.joint].transpose() * hinge.axis_in_world).normalized();
+    int closest = 0;
+    for (int k = 1; k < 3; ++k)
+      if (std::abs(axis[k]) > std::abs(axis[closest])) closest = k;
+    const double angle = std::acos(std::min(1.0, std::abs(axis[closest])));
+    if (angle <= 1e-9) continue;
+    const Eigen::Vector3d target = axis[closest] < 0 ? Eigen::Vector3d(-axis) : axis;
+    alignment[hinge.joint] =
+        RotationBetweenDirections(Eigen::Vector3d::Unit(closest), target);  // B e_k = s a_j
+    changed[hinge.joint] = 1;
+    if (aligned) aligned->emplace_back(hinge.joint, angle);
+  }
+
+  SkeletonMotion result;
+  for (int j = 0; j < num_joints; ++j) {
+    Joint joint = skeleton.joint(j);
+    const Eigen::Matrix3d& b = alignment[j];
+    Eigen::Matrix3d parent_b_inverse = Eigen::Matrix3d::Identity();
+    if (joint.parent >= 0) parent_b_inverse = alignment[joint.parent].transpose();
+    joint.offset_in_parent = parent_b_inverse * joint.offset_in_parent;
+    joint.parent_from_joint_rest = parent_b_inverse * joint.parent_from_joint_rest * b;
+    if (joint.end_site) joint.end_site = b.transpose() * *joint.end_site;
+    if (changed[j]) {
+      for (std::size_t c = 0; c < joint.channels.size(); ++c)
+        if (IsRotation(joint.channels[c])) joint.limits[c] = ChannelLimits{};
+    }
+    result.skeleton.AddJoint(std::move(joint));
+  }
+  result.motion = motion;
+  for (int j = 0; j < num_joints; ++j) {
+    if (!changed[j]) continue;
+    const Joint& joint = skeleton.joint(j);
+    const Eigen::Matrix3d& b = alignment[j];
+    Eigen::Vector3d previous = Eigen::Vector3d::Zero();
+    for (int f = 0; f < motion.NumFrames(); ++f) {
+      double* values = result.motion.frames.row(f).data() + skeleton.ChannelOffset(j);
+      // R'(q') = B^-1 R(q) B.
+      const Eigen::Matrix3d rotation = b.transpose() * JointMotionRotation(joint, values) * b;
+      previous = EulerNear(rotation, joint.rotation_order, previous);
+      for (std::size_t c = 0; c < joint.channels.size(); ++c) {
+        if (!IsRotation(joint.channels[c])) continue;
+        const Axis axis = DofAxis(joint.channels[c]);
+        for (int k = 0; k < 3; ++k)
+          if (joint.rotation_order.axes[k] == axis) values[c] = previous[k];
+      }
+    }
+  }
+  return result;
+}
+
 }  // namespace markerless

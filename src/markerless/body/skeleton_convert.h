@@ -7,6 +7,9 @@
 // Units as in skeleton.h: metres and radians.
 #pragma once
 
+#include <utility>
+#include <vector>
+
 #include "markerless/body/skeleton.h"
 #include "markerless/geometry/rotation.h"
 
@@ -43,6 +46,34 @@ SkeletonMotion ToIdentityRest(const Skeleton& skeleton, const Motion& motion,
 // as it is. Rest rotations and names are kept: see IsAsfCompatible (io/asf_amc.h) for the other
 // conditions (e.g. ToIdentityRest first for translation channels under a rest rotation).
 SkeletonMotion ToAsfCompatible(const Skeleton& skeleton, const Motion& motion);
+
+// A hinge joint to align (AlignHingeAxes): its index and its anatomical flexion axis, a unit
+// vector in world at the rest pose (tracking_layout.h: AnatomicalHingeAxes).
+struct HingeAxis {
+  int joint = -1;
+  Eigen::Vector3d axis_in_world = Eigen::Vector3d::UnitX();
+};
+
+// Same joint world positions (and end sites) at every frame, with a rest rotation B at each given
+// hinge joint j such that one of its rotation channels turns about the hinge axis exactly:
+// channel k, the one whose rest axis is closest to the hinge axis a (largest |cos|), and B the
+// shortest-arc rotation taking e_k onto s a_j (a_j = a in the joint's rest frame, s = +-1 the
+// sign of cos), so that the other channels move as little as they can. With B:
+//   joint j      parent_from_joint_rest' = parent_from_joint_rest B,
+//                R'(q') = B^-1 R(q) B, decomposed in the joint's rotation order (angles kept
+//                continuous from frame to frame, as ToIdentityRest does),
+//   children c   offset' = B^-1 offset, parent_from_joint_rest' = B^-1 parent_from_joint_rest,
+//   end site     e' = B^-1 e.
+// So a hinge motion about a (elbow or knee flexion) is one channel's value. Channels are kept
+// (names, order, types); the re-expressed rotation channels of an aligned joint become unbounded.
+// A joint is left as it is when its closest channel is already within 1e-9 rad of the axis,
+// when it has fewer than 3 rotation channels (no rotation can be re-expressed in fewer), or when a
+// child has translation channels (they would need re-expressing in B). `aligned` (optional)
+// receives the joints changed and, for each, the angle [rad] between the axis and its closest
+// channel before.
+SkeletonMotion AlignHingeAxes(const Skeleton& skeleton, const Motion& motion,
+                              const std::vector<HingeAxis>& hinges,
+                              std::vector<std::pair<int, double>>* aligned = nullptr);
 
 // True when every joint's rest rotation is the identity to within `tolerance` (max abs entry of
 // R - I).

@@ -9,13 +9,12 @@
 #include <numbers>
 
 #include "markerless/body/kinematics.h"
+#include "markerless/geometry/angles.h"
 #include "markerless/util/error.h"
 
 namespace markerless {
 
 namespace {
-
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 // Anatomical default ranges [degrees] of the LEFT side's joints, as right-handed rotations about
 // the body axes left (L), up (U) and forward (F) at the rest pose. The right side mirrors U and F
@@ -167,7 +166,7 @@ class LayoutBuilder {
       int k = 0;
       for (int i = 1; i < 3; ++i)
         if (std::abs(cos[i]) > std::abs(cos[k])) k = i;
-      ChannelLimits fallback{ranges.range[k][0] * kDeg, ranges.range[k][1] * kDeg};
+      ChannelLimits fallback{ranges.range[k][0] * kDegree, ranges.range[k][1] * kDegree};
       if (right_side && k != 0) fallback = Mirrored(fallback);
       if (cos[k] < 0) fallback = Mirrored(fallback);
       Add(joint, c, CombineLimits(skeleton_.joint(joint).limits[c], fallback));
@@ -180,7 +179,7 @@ class LayoutBuilder {
     const int c = channels.size() == 1
                       ? channels.front()
                       : ClosestChannel(skeleton_, rest_, joint, channels, hinge_axis);
-    ChannelLimits fallback{kHingeRange[0] * kDeg, kHingeRange[1] * kDeg};
+    ChannelLimits fallback{kHingeRange[0] * kDegree, kHingeRange[1] * kDegree};
     if (ChannelAxis(skeleton_, rest_, joint, c).dot(hinge_axis) < 0) fallback = Mirrored(fallback);
     Add(joint, c, CombineLimits(skeleton_.joint(joint).limits[c], fallback));
   }
@@ -209,7 +208,43 @@ class LayoutBuilder {
   BodyAxes axes_;
 };
 
+// The elbow's anatomical hinge axis (file comment, "Hinges").
+Eigen::Vector3d ElbowHingeAxis(const LayoutBuilder& builder, int shoulder, int elbow) {
+  const Eigen::Vector3d upper_arm = builder.RestDirection(shoulder, elbow);
+  const Eigen::Vector3d hinge = upper_arm.cross(builder.axes().forward);
+  // An upper arm along the forward axis: fall back to the up axis.
+  return hinge.norm() > 1e-6 ? Eigen::Vector3d(hinge.normalized()) : builder.axes().up;
+}
+
 }  // namespace
+
+std::vector<HingeAxis> AnatomicalHingeAxes(const Skeleton& skeleton) {
+  DofLayout unused;
+  const LayoutBuilder builder(skeleton, &unused);
+  std::vector<HingeAxis> hinges;
+  for (const char* side : {"l_", "r_"}) {
+    const std::string p = side;
+    const int shoulder = RequireJoint(skeleton, p + "shoulder");
+    const int elbow = RequireJoint(skeleton, p + "elbow");
+    hinges.push_back({elbow, ElbowHingeAxis(builder, shoulder, elbow)});
+  }
+  for (const char* side : {"l_", "r_"})
+    hinges.push_back({RequireJoint(skeleton, std::string(side) + "knee"), builder.axes().left});
+  return hinges;
+}
+
+SkeletonMotion AlignHingesForTracking(const Skeleton& skeleton, const Motion& motion,
+                                      std::vector<std::string>* report) {
+  std::vector<std::pair<int, double>> aligned;
+  SkeletonMotion result = AlignHingeAxes(skeleton, motion, AnatomicalHingeAxes(skeleton), &aligned);
+  if (report) {
+    report->clear();
+    for (const auto& [joint, angle] : aligned)
+      report->push_back(fmt::format("{} (closest channel {:.1f} deg off the hinge)",
+                                    skeleton.joint(joint).name, angle / kDegree));
+  }
+  return result;
+}
 
 DofLayout MakeTrackingLayout(const Skeleton& skeleton, const TrackingLayoutOptions& options) {
   DofLayout layout;
@@ -237,11 +272,7 @@ DofLayout MakeTrackingLayout(const Skeleton& skeleton, const TrackingLayoutOptio
     const int shoulder = RequireJoint(skeleton, p + "shoulder");
     const int elbow = RequireJoint(skeleton, p + "elbow");
     builder.AddRotations(shoulder, RotationChannels(skeleton, shoulder), Role::kShoulder, right);
-    const Eigen::Vector3d upper_arm = builder.RestDirection(shoulder, elbow);
-    Eigen::Vector3d hinge = upper_arm.cross(builder.axes().forward);
-    // An upper arm along the forward axis: fall back to the up axis.
-    hinge = hinge.norm() > 1e-6 ? hinge.normalized() : builder.axes().up;
-    builder.AddHinge(elbow, hinge);
+    builder.AddHinge(elbow, ElbowHingeAxis(builder, shoulder, elbow));
     if (options.wrists) {
       const int wrist = RequireJoint(skeleton, p + "wrist");
       builder.AddRotations(wrist, builder.AllButTwist(wrist, builder.RestDirection(elbow, wrist)),

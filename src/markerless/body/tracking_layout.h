@@ -22,9 +22,13 @@
 //          positive rotation about a.
 // Body axes (world, from the rest pose): up = root -> base of neck; left = right hip -> left hip,
 // made orthogonal to up; forward = left x up.
-// On an identity-rest skeleton whose limb is oblique to the axes (CMU BVH elbows; MakeHuman's
-// A-pose arms, hinge about 40 degrees from X) no channel is the hinge: the chosen one only
-// approximates it (see the measured errors in tracking_layout_cmu_test.cc).
+// On an identity-rest skeleton whose limb is oblique to the axes (MakeHuman's cmu_mb A-pose arms,
+// hinge about 40 degrees from X) no channel is the hinge: the chosen one only approximates it
+// (an elbow flexing about its axis: 19.9 mm mean, 251 mm worst joint error when copied, 18.8 mm
+// after the fit, tracking_layout_cmu_test.cc). AlignHingesForTracking gives such joints a rest
+// rotation that puts a channel on the axis (0 mm); bodies built to track with are aligned
+// (BodySourceOptions::align_hinges). CMU's T-pose BVH hinges are within 0.4-3.4 degrees of a
+// channel already.
 // Two-of-three (ankles, wrists with 3 channels): the channel closest to the segment's long axis
 // (shin for the ankle, forearm for the wrist) is the twist and is left out.
 //
@@ -42,6 +46,7 @@
 #include "markerless/body/dof_layout.h"
 #include "markerless/body/joint_map.h"
 #include "markerless/body/skeleton.h"
+#include "markerless/body/skeleton_convert.h"
 
 namespace markerless {
 
@@ -51,6 +56,20 @@ struct TrackingLayoutOptions {
   bool spine = false;          // + 3 DOF at the mid-spine joint [vl1] (CMU upperback/Chest)
   Eigen::VectorXd base_frame{};  // values of the channels that are not free; empty: the rest pose
 };
+
+// The anatomical flexion axes of the elbows and knees (world, at the rest pose) by which the
+// layout picks the hinge channels (file comment, "Hinges"), in the order l_elbow, r_elbow,
+// l_knee, r_knee. Throws InvalidInputError naming a missing joint.
+std::vector<HingeAxis> AnatomicalHingeAxes(const Skeleton& skeleton);
+
+// The skeleton and motion with the elbow and knee hinges aligned (AlignHingeAxes with
+// AnatomicalHingeAxes): on an identity-rest skeleton with oblique limbs (a BVH A-pose, MakeHuman's
+// cmu_mb rig) no rotation channel is the hinge, and the one the layout picks only approximates it;
+// aligned, one channel turns about the anatomical axis exactly, and the layout picks it. Joint
+// world positions are unchanged at every frame. `report` (optional): one line per joint changed.
+// `motion` may have no frames (frames: 0 x skeleton.NumChannels()).
+SkeletonMotion AlignHingesForTracking(const Skeleton& skeleton, const Motion& motion,
+                                      std::vector<std::string>* report = nullptr);
 
 // Throws InvalidInputError naming a joint that is missing or lacks the needed channels.
 DofLayout MakeTrackingLayout(const Skeleton& skeleton, const TrackingLayoutOptions& options = {});

@@ -12,10 +12,13 @@
 
 #include "markerless/body/joint_map.h"
 #include "markerless/body/kinematics.h"
+#include "markerless/body/skeleton_convert.h"
 #include "markerless/body/tracking_layout.h"
+#include "markerless/geometry/rotation.h"
 #include "markerless/io/asf_amc.h"
 #include "markerless/io/bvh.h"
 #include "markerless/io/makehuman.h"
+#include "markerless/util/random.h"
 #include "markerless/util/testing.h"
 
 namespace markerless {
@@ -135,6 +138,113 @@ TEST(TrackingLayoutCmu, BvhFramesConvertToTheStateAndBack) {
                &spine_refined);
     EXPECT_LT(spine_refined.mean_mm, refined.mean_mm);
   }
+}
+
+// Largest distance [m] between the joint positions of two skeletons' motions, over all frames.
+double MaxJointDistance(const Skeleton& a, const Motion& motion_a, const Skeleton& b,
+                        const Motion& motion_b) {
+  double worst = 0.0;
+  JointTransforms ta, tb;
+  for (int f = 0; f < motion_a.NumFrames(); ++f) {
+    ComputeJointTransforms(a, motion_a.Frame(f), &ta);
+    ComputeJointTransforms(b, motion_b.Frame(f), &tb);
+    for (int j = 0; j < a.NumJoints(); ++j)
+      worst = std::max(worst, (ta[j].translation() - tb[j].translation()).norm());
+  }
+  return worst;
+}
+
+// Issue 13 item 5: on identity-rest skeletons the elbow and knee hinges get a rest rotation so
+// that one channel turns about the anatomical axis; every joint stays where it was.
+TEST(TrackingLayoutCmu, AlignedHingesKeepTheJointsOfCmuBvh) {
+  MARKERLESS_REQUIRE_SHARED_DATA();
+  for (const char* file : {"cmu_bvh/131_01.bvh", "cmu_varied/13_29-jumping_jacks.bvh"}) {
+    SCOPED_TRACE(file);
+    BvhData bvh = ReadBvh(testing::SharedDataFile(file));
+    if (std::string(file).find("13_29") != std::string::npos) {  // frame 0 is a T-pose, not motion
+      bvh.motion.frames = bvh.motion.frames.bottomRows(bvh.motion.NumFrames() - 1).eval();
+    }
+    std::vector<std::string> report;
+    const SkeletonMotion aligned = AlignHingesForTracking(bvh.skeleton, bvh.motion, &report);
+    std::printf("%s: aligned %s\n", file, fmt::format("{}", fmt::join(report, "; ")).c_str());
+    EXPECT_FALSE(report.empty());
+    EXPECT_LT(MaxJointDistance(bvh.skeleton, bvh.motion, aligned.skeleton, aligned.motion), 1e-9);
+    // The hinge channel the layout picks is now exactly on the anatomical axis.
+    const std::vector<HingeAxis> hinges = AnatomicalHingeAxes(aligned.skeleton);
+    JointTransforms rest;
+    ComputeJointTransforms(aligned.skeleton, aligned.skeleton.RestFrame(), &rest);
+    const DofLayout layout = MakeTrackingLayout(aligned.skeleton);
+    for (const HingeAxis& hinge : hinges) {
+      const auto dof = std::find_if(layout.dofs.begin(), layout.dofs.end(),
+                                    [&](const StateDof& d) { return d.joint == hinge.joint; });
+      ASSERT_NE(dof, layout.dofs.end());
+      const Joint& joint = aligned.skeleton.joint(hinge.joint);
+      const int channel = dof->frame_index - aligned.skeleton.ChannelOffset(hinge.joint);
+      const Eigen::Vector3d axis =
+          rest[hinge.joint].linear().col(static_cast<int>(DofAxis(joint.channels[channel])));
+      EXPECT_NEAR(std::abs(axis.dot(hinge.axis_in_world)), 1.0, 1e-9) << joint.name;
+    }
+    FitStats copied, refined, aligned_copied, aligned_refined;
+    const std::string name = std::string(file).substr(std::string(file).find('/') + 1);
+    MeasureFit(bvh.skeleton, bvh.motion, name, {.spine = true}, &copied, &refined);
+    MeasureFit(aligned.skeleton, aligned.motion, name + " aligned", {.spine = true},
+               &aligned_copied, &aligned_refined);
+    // These T-pose skeletons' hinges are within 0.4 deg (131_01: knees) and 3.4 deg (13_29:
+    // forearms) of a channel already; measured refined means 2.70 -> 2.71 mm and 1.72 -> 1.72 mm.
+    EXPECT_LT(aligned_refined.mean_mm, refined.mean_mm + 0.5);
+  }
+}
+
+// MakeHuman's cmu_mb rig: identity rest with the arms in an A-pose, so no channel of the elbow is
+// its hinge. A motion that flexes the elbows about their anatomical axes (and turns the shoulders)
+// is one channel per elbow once aligned, and the 25 DOF hold it exactly.
+TEST(TrackingLayoutCmu, AlignedHingesHoldAnAPoseElbowExactly) {
+  MARKERLESS_REQUIRE_SHARED_DATA();
+  MakeHumanBodyOptions options;
+  options.data_dir = testing::SharedDataFile("makehuman");
+  options.rig = "cmu_mb";
+  options.proxy = "proxy741";
+  const Skeleton skeleton = LoadMakeHumanBody(options).skeleton;
+  ASSERT_TRUE(HasIdentityRest(skeleton, 1e-9));
+  const std::vector<HingeAxis> hinges = AnatomicalHingeAxes(skeleton);
+  Motion motion;
+  motion.frames = FrameMatrix::Zero(150, skeleton.NumChannels());
+  RandomStream random(3);
+  for (int f = 0; f < motion.NumFrames(); ++f) {
+    Eigen::VectorXd frame = Eigen::VectorXd::Zero(skeleton.NumChannels());
+    for (int side = 0; side < 2; ++side) {
+      const int shoulder =
+          FindJointByCanonicalName(skeleton, side ? "r_shoulder" : "l_shoulder").value();
+      const Joint& s = skeleton.joint(shoulder);
+      for (std::size_t c = 0; c < s.channels.size(); ++c)
+        if (IsRotation(s.channels[c]))
+          frame[skeleton.ChannelOffset(shoulder) + c] = random.Uniform(-0.4, 0.4);
+      // Identity rest: the joint frame is the world's, so the world axis is the local one.
+      const HingeAxis& hinge = hinges[side];
+      const Joint& elbow = skeleton.joint(hinge.joint);
+      const double flexion = 2.2 * (0.5 + 0.5 * std::sin(0.07 * f + side));
+      const Eigen::Vector3d angles = EulerFromRotation(
+          Eigen::AngleAxisd(flexion, hinge.axis_in_world).toRotationMatrix(), elbow.rotation_order);
+      for (std::size_t c = 0; c < elbow.channels.size(); ++c)
+        for (int k = 0; k < 3; ++k)
+          if (IsRotation(elbow.channels[c]) &&
+              elbow.rotation_order.axes[k] == DofAxis(elbow.channels[c]))
+            frame[skeleton.ChannelOffset(hinge.joint) + c] = angles[k];
+    }
+    motion.frames.row(f) = frame.transpose();
+  }
+  std::vector<std::string> report;
+  const SkeletonMotion aligned = AlignHingesForTracking(skeleton, motion, &report);
+  std::printf("cmu_mb: aligned %s\n", fmt::format("{}", fmt::join(report, "; ")).c_str());
+  EXPECT_EQ(report.size(), 2u);  // the elbows; the knees' channel X is the left axis already
+  EXPECT_LT(MaxJointDistance(skeleton, motion, aligned.skeleton, aligned.motion), 1e-9);
+  FitStats copied, refined, aligned_copied, aligned_refined;
+  MeasureFit(skeleton, motion, "cmu_mb A-pose elbows", {}, &copied, &refined);
+  MeasureFit(aligned.skeleton, aligned.motion, "cmu_mb aligned", {}, &aligned_copied,
+             &aligned_refined);
+  EXPECT_LT(aligned_copied.worst_joint_mm, 1e-3);  // the channels hold the motion exactly
+  EXPECT_GT(copied.worst_joint_mm, 20.0);          // the oblique axis cannot
+  EXPECT_LT(aligned_refined.mean_mm, 1e-3);
 }
 
 TEST(TrackingLayoutCmu, MakeHumanRigHasTheLayout) {

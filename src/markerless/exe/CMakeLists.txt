@@ -22,6 +22,8 @@ add_library(markerless_commands STATIC
 target_link_libraries(markerless_commands
   PUBLIC markerless_pipeline
   PRIVATE CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
+# CLI11 is header-only (~7 s per file): a unity build parses it once per batch.
+set_target_properties(markerless_commands PROPERTIES UNITY_BUILD ${MARKERLESS_UNITY_BUILD})
 
 add_executable(markerless markerless.cc)
 target_link_libraries(markerless PRIVATE markerless_commands spdlog::spdlog)

@@ -22,6 +22,8 @@ markerless_add_library(io
   PUBLIC_LINK markerless_body markerless_camera markerless_image nlohmann_json::nlohmann_json
   PRIVATE_LINK assimp::assimp opencv::core)
 target_include_directories(markerless_io PRIVATE "${TOMLPLUSPLUS_INCLUDE_DIR}")
+# toml++'s configuration macros (TOML_HEADER_ONLY, ...) stay in their own translation unit.
+set_source_files_properties(toml_reader.cc PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 
 markerless_add_test(io text_reader_test SOURCES text_reader_test.cc LINK markerless_io)
 markerless_add_test(io mesh_io_test SOURCES mesh_io_test.cc LINK markerless_io)

@@ -16,24 +16,19 @@
 
 #include <fmt/format.h>
 
+#include "markerless/geometry/angles.h"
 #include "markerless/io/text_reader.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
+#include "markerless/util/strings.h"
 
 namespace markerless {
 namespace {
 
-constexpr double kRadiansPerDegree = std::numbers::pi / 180.0;
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 // Tolerances of IsAsfCompatible [m] and for "identity rest rotation" (matrix entries).
 constexpr double kOffsetTolerance = 1e-9;
 constexpr double kRotationTolerance = 1e-9;
-
-std::string Lower(std::string_view text) {
-  std::string lower(text);
-  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return lower;
-}
 
 // Number of tokens of the current line before a trailing '#' comment.
 std::size_t NumTokensBeforeComment(const TextReader& reader) {
@@ -169,7 +164,7 @@ Eigen::Vector3d AsfParser::Vector3(std::size_t first_token) const {
 }
 
 double AsfParser::LimitValue(const std::string& text) const {
-  const std::string lower = Lower(text);
+  const std::string lower = ToLowerAscii(text);
   if (lower == "inf" || lower == "+inf" || lower == "infinity" || lower == "+infinity")
     return kInfinity;
   if (lower == "-inf" || lower == "-infinity") return -kInfinity;
@@ -224,7 +219,7 @@ void AsfParser::StartSection(const std::string& keyword) {
   if (in_bone_) reader_.Fail(fmt::format("'{}' inside a bone block (missing 'end')", keyword));
   if (section_ == Section::kHierarchy && hierarchy_begun_)
     reader_.Fail(fmt::format("'{}' inside :hierarchy (missing 'end')", keyword));
-  const std::string lower = Lower(keyword);
+  const std::string lower = ToLowerAscii(keyword);
   if (std::find(seen_sections_.begin(), seen_sections_.end(), lower) != seen_sections_.end())
     reader_.Fail(fmt::format("section '{}' given twice", keyword));
   seen_sections_.push_back(lower);
@@ -259,7 +254,7 @@ void AsfParser::StartSection(const std::string& keyword) {
 }
 
 void AsfParser::ParseUnitsLine() {
-  const std::string key = Lower(reader_.token(0));
+  const std::string key = ToLowerAscii(reader_.token(0));
   ExpectExactly(reader_, 2, key);
   if (key == "mass") {
     reader_.Number(1);
@@ -269,7 +264,7 @@ void AsfParser::ParseUnitsLine() {
       reader_.Fail(fmt::format("length unit '{}' must be a positive number", reader_.token(1)));
     data_.units.length_scale = scale;
   } else if (key == "angle") {
-    const std::string unit = Lower(reader_.token(1));
+    const std::string unit = ToLowerAscii(reader_.token(1));
     if (unit == "deg" || unit == "degree" || unit == "degrees") {
       data_.units.degrees = true;
     } else if (unit == "rad" || unit == "radian" || unit == "radians") {
@@ -286,7 +281,7 @@ std::vector<DofType> AsfParser::ParseDofList(std::size_t first_token, bool root)
   std::vector<DofType> dofs;
   const std::size_t num_tokens = NumTokensBeforeComment(reader_);
   for (std::size_t i = first_token; i < num_tokens; ++i) {
-    const std::string lower = Lower(reader_.token(i));
+    const std::string lower = ToLowerAscii(reader_.token(i));
     if (lower == "l") reader_.Fail("dof 'l' (bone length) is not supported");
     const std::optional<DofType> type = ParseDof(lower);
     if (!type)
@@ -301,7 +296,7 @@ std::vector<DofType> AsfParser::ParseDofList(std::size_t first_token, bool root)
 
 void AsfParser::ParseRootLine() {
   RawBone& root = bones_[0];
-  const std::string key = Lower(reader_.token(0));
+  const std::string key = ToLowerAscii(reader_.token(0));
   if (std::find(seen_keys_.begin(), seen_keys_.end(), ":root " + key) != seen_keys_.end())
     reader_.Fail(fmt::format("'{}' given twice in :root", reader_.token(0)));
   seen_keys_.push_back(":root " + key);
@@ -325,7 +320,7 @@ void AsfParser::ParseRootLine() {
 }
 
 void AsfParser::ParseBoneLine() {
-  const std::string key = Lower(reader_.token(0));
+  const std::string key = ToLowerAscii(reader_.token(0));
   if (!in_bone_) {
     if (key != "begin")
       reader_.Fail(fmt::format("expected 'begin' in :bonedata, found '{}'", reader_.token(0)));
@@ -358,7 +353,8 @@ void AsfParser::ParseBoneLine() {
   } else if (key == "name") {
     ExpectExactly(reader_, 2, "name");
     const std::string& name = reader_.token(1);
-    if (Lower(name) == "root" || Lower(name) == "begin" || Lower(name) == "end")
+    if (ToLowerAscii(name) == "root" || ToLowerAscii(name) == "begin" ||
+        ToLowerAscii(name) == "end")
       reader_.Fail(fmt::format("bone name '{}' is reserved", name));
     if (!bone_by_name_.emplace(name, static_cast<int>(bones_.size()) - 1).second)
       reader_.Fail(fmt::format("bone name '{}' defined twice", name));
@@ -441,7 +437,7 @@ void AsfParser::ParseLimits(RawBone* bone) {
 }
 
 void AsfParser::ParseHierarchyLine() {
-  const std::string key = Lower(reader_.token(0));
+  const std::string key = ToLowerAscii(reader_.token(0));
   const std::size_t n = NumTokensBeforeComment(reader_);
   if (key == "begin" && !hierarchy_begun_) {
     ExpectExactly(reader_, 1, "begin");
@@ -503,7 +499,7 @@ AsfData AsfParser::Build() {
   }
 
   const double metres_per_unit = data_.units.MetresPerUnit();
-  const double radians_per_unit = data_.units.degrees ? kRadiansPerDegree : 1.0;
+  const double radians_per_unit = data_.units.degrees ? kDegree : 1.0;
   std::vector<Eigen::Matrix3d> world_from_bone(num_bones);
   std::vector<Eigen::Vector3d> bone_vector(num_bones);  // world, metres
   for (int b = 0; b < num_bones; ++b) {
@@ -564,7 +560,7 @@ AsfData AsfParser::Build() {
 // Writing.
 
 bool IsReservedName(const std::string& name) {
-  const std::string lower = Lower(name);
+  const std::string lower = ToLowerAscii(name);
   return lower == "begin" || lower == "end";
 }
 
@@ -694,7 +690,7 @@ Motion ParseAmc(const std::string& text, const std::string& path_for_messages, c
       if (num_frames > 0) reader.Fail(fmt::format("'{}' after the first frame", first));
       if (num_tokens != 1)
         reader.Fail(fmt::format("unexpected '{}' after '{}'", reader.token(1), first));
-      const std::string lower = Lower(first);
+      const std::string lower = ToLowerAscii(first);
       if (lower == ":degrees") {
         degrees = true;
       } else if (lower == ":radians") {
@@ -712,7 +708,7 @@ Motion ParseAmc(const std::string& text, const std::string& path_for_messages, c
           reader.Fail(fmt::format("frame number {} out of sequence (expected {})", number,
                                   frame_number + 1));
       } else {
-        const double radians_per_unit = degrees ? kRadiansPerDegree : 1.0;
+        const double radians_per_unit = degrees ? kDegree : 1.0;
         factor.resize(num_channels);
         for (int j = 0; j < num_joints; ++j) {
           const Joint& joint = skeleton.joint(j);
@@ -767,7 +763,7 @@ void WriteAsf(std::ostream& out, const Skeleton& skeleton, const AsfUnits& units
   MARKERLESS_CHECK(units.length_scale > 0.0 && std::isfinite(units.MetresPerUnit()),
                    "bad ASF length scale {}", units.length_scale);
   const double units_per_metre = 1.0 / units.MetresPerUnit();
-  const double units_per_radian = units.degrees ? 1.0 / kRadiansPerDegree : 1.0;
+  const double units_per_radian = units.degrees ? 1.0 / kDegree : 1.0;
   const int num_joints = skeleton.NumJoints();
   std::vector<Eigen::Matrix3d> world_from_joint(num_joints);
   for (int j = 0; j < num_joints; ++j) {
@@ -849,7 +845,7 @@ void WriteAmc(std::ostream& out, const Skeleton& skeleton, const Motion& motion,
                    "the motion has {} values per frame, the skeleton {} channels",
                    motion.frames.cols(), skeleton.NumChannels());
   const double units_per_metre = 1.0 / units.MetresPerUnit();
-  const double units_per_radian = units.degrees ? 1.0 / kRadiansPerDegree : 1.0;
+  const double units_per_radian = units.degrees ? 1.0 / kDegree : 1.0;
   std::vector<std::vector<int>> dof_orders;
   for (const Joint& joint : skeleton.joints()) dof_orders.push_back(AsfDofOrder(joint));
   out << "# AMC written by Markerless\n:FULLY-SPECIFIED\n"

@@ -840,6 +840,97 @@ std::string AnimatedBodyGlb(const BodyModel& body, const BodyAnimation& animatio
   return GltfFileBytes(".glb", body, std::move(doc), bin);
 }
 
+// Before a glTF from another tool goes to Assimp (5.2.5 on Debian 12), which dereferences what a
+// malformed file lacks (fuzzing: a .glb without "asset" crashed it in its glTF 2 importer): the
+// document is a glTF 2.0 one (asset.version "2.x") and every index it holds points into its
+// array (accessors -> bufferViews -> buffers; meshes' attributes, indices and materials; nodes'
+// meshes, skins, cameras and children; skins' matrices, skeleton and joints; scenes' nodes;
+// textures' images and samplers; the default scene). ParseError naming the first bad one.
+void CheckForeignGltf(const GltfFile& file) {
+  const Json& doc = file.doc;
+  if (!doc.is_object()) Fail(file.path, "the glTF JSON is not an object");
+  const auto asset = doc.find("asset");
+  const Json* version = asset != doc.end() && asset->is_object() && asset->contains("version")
+                            ? &(*asset)["version"]
+                            : nullptr;
+  if (version == nullptr || !version->is_string() ||
+      version->get_ref<const std::string&>().rfind("2.", 0) != 0)
+    Fail(file.path, "not a glTF 2.0 file: it has no asset.version \"2.x\"");
+  const auto size_of = [&](const char* name) -> std::size_t {
+    const auto it = doc.find(name);
+    return it != doc.end() && it->is_array() ? it->size() : 0;
+  };
+  const auto check_index = [&](const Json& value, const char* target, const std::string& what) {
+    if (!value.is_number_unsigned() || value.get<uint64_t>() >= size_of(target))
+      Fail(file.path, fmt::format("{} is {}, not an index into \"{}\" ({} entries)", what,
+                                  value.dump(), target, size_of(target)));
+  };
+  const auto check = [&](const Json& object, const char* key, const char* target,
+                         const std::string& what) {
+    const auto it = object.find(key);
+    if (it != object.end()) check_index(*it, target, fmt::format("{} \"{}\"", what, key));
+  };
+  const auto check_all = [&](const Json& object, const char* key, const char* target,
+                             const std::string& what) {
+    const auto it = object.find(key);
+    if (it == object.end()) return;
+    if (!it->is_array()) Fail(file.path, fmt::format("{} \"{}\" is not an array", what, key));
+    for (std::size_t i = 0; i < it->size(); ++i)
+      check_index((*it)[i], target, fmt::format("{} \"{}\"[{}]", what, key, i));
+  };
+  const auto each = [&](const char* name, const auto& visit) {
+    const auto it = doc.find(name);
+    if (it == doc.end()) return;
+    if (!it->is_array()) Fail(file.path, fmt::format("\"{}\" is not an array", name));
+    for (std::size_t i = 0; i < it->size(); ++i) {
+      const std::string what = fmt::format("{}[{}]", name, i);
+      if (!(*it)[i].is_object()) Fail(file.path, what + " is not an object");
+      visit((*it)[i], what);
+    }
+  };
+  each("accessors", [&](const Json& a, const std::string& what) {
+    check(a, "bufferView", "bufferViews", what);
+  });
+  each("bufferViews",
+       [&](const Json& v, const std::string& what) { check(v, "buffer", "buffers", what); });
+  each("meshes", [&](const Json& mesh, const std::string& what) {
+    const auto primitives = mesh.find("primitives");
+    if (primitives == mesh.end() || !primitives->is_array())
+      Fail(file.path, what + " has no \"primitives\" array");
+    for (std::size_t p = 0; p < primitives->size(); ++p) {
+      const Json& primitive = (*primitives)[p];
+      const std::string where = fmt::format("{} primitive {}", what, p);
+      if (!primitive.is_object()) Fail(file.path, where + " is not an object");
+      const auto attributes = primitive.find("attributes");
+      if (attributes == primitive.end() || !attributes->is_object())
+        Fail(file.path, where + " has no \"attributes\" object");
+      for (auto it = attributes->begin(); it != attributes->end(); ++it)
+        check_index(it.value(), "accessors", fmt::format("{} attribute {}", where, it.key()));
+      check(primitive, "indices", "accessors", where);
+      check(primitive, "material", "materials", where);
+    }
+  });
+  each("nodes", [&](const Json& node, const std::string& what) {
+    check(node, "mesh", "meshes", what);
+    check(node, "skin", "skins", what);
+    check(node, "camera", "cameras", what);
+    check_all(node, "children", "nodes", what);
+  });
+  each("skins", [&](const Json& skin, const std::string& what) {
+    check(skin, "inverseBindMatrices", "accessors", what);
+    check(skin, "skeleton", "nodes", what);
+    check_all(skin, "joints", "nodes", what);
+  });
+  each("scenes", [&](const Json& scene, const std::string& what) {
+    check_all(scene, "nodes", "nodes", what);
+  });
+  each("textures", [&](const Json& texture, const std::string& what) {
+    check(texture, "source", "images", what);
+    check(texture, "sampler", "samplers", what);
+  });
+  check(doc, "scene", "scenes", "the file");
+}
+
 BodyModel LoadBody(const std::filesystem::path& path) {
   const std::string extension = LowerExtension(path);
   if (extension != ".glb" && extension != ".gltf") return ImportMesh(path);
@@ -857,7 +948,10 @@ BodyModel LoadBody(const std::filesystem::path& path) {
         extras = &(*asset_extras)[kExtrasKey];
     }
   }
-  if (extras == nullptr) return ImportMesh(path);  // a glTF from another tool
+  if (extras == nullptr) {  // a glTF from another tool
+    CheckForeignGltf(file);
+    return ImportMesh(path);
+  }
   BodyModel body;
   try {
     DecodeBuffers(&file);

@@ -4,6 +4,7 @@
 #include <assimp/Exporter.hpp>
 #include <assimp/Importer.hpp>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -653,6 +654,41 @@ TEST(BodyFile, ForeignGltfFallsBackToImportMesh) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("nomesh.gltf"), std::string::npos) << e.what();
   }
+}
+
+// What Assimp would dereference is checked first (fuzzing: a file without "asset" crashed it).
+TEST(BodyFile, ForeignGltfIsCheckedBeforeAssimpReadsIt) {
+  using ::testing::HasSubstr;
+  const auto dir = testing::MakeTempDir();
+  SaveBody(dir / "body.gltf", MakeBoxBody());
+  Json doc = Json::parse(ReadBytes(dir / "body.gltf"));
+  doc["asset"].erase("extras");
+  const auto error_of = [&](const Json& edited) {
+    WriteBytes(dir / "edited.gltf", edited.dump());
+    try {
+      LoadBody(dir / "edited.gltf");
+    } catch (const ParseError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(loaded)");
+  };
+  Json no_asset = doc;
+  no_asset.erase("asset");
+  EXPECT_THAT(error_of(no_asset), HasSubstr("edited.gltf: not a glTF 2.0 file"));
+  Json old_version = doc;
+  old_version["asset"]["version"] = "1.0";
+  EXPECT_THAT(error_of(old_version), HasSubstr("not a glTF 2.0 file"));
+  Json bad_view = doc;
+  bad_view["accessors"][0]["bufferView"] = 99;
+  EXPECT_THAT(error_of(bad_view),
+              HasSubstr("accessors[0] \"bufferView\" is 99, not an index into \"bufferViews\""));
+  Json bad_joint = doc;
+  bad_joint["skins"][0]["joints"][0] = -1;
+  EXPECT_THAT(error_of(bad_joint), HasSubstr("skins[0] \"joints\"[0] is -1"));
+  Json bad_attribute = doc;
+  bad_attribute["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 1000;
+  EXPECT_THAT(error_of(bad_attribute), HasSubstr("attribute POSITION is 1000"));
+  EXPECT_EQ(error_of(doc), "(loaded)");
 }
 
 }  // namespace

@@ -4,14 +4,15 @@
 #include "markerless/body/humanoid.h"
 #include "markerless/body/joint_map.h"
 #include "markerless/body/skin_binding.h"
+#include "markerless/body/tracking_layout.h"
 #include "markerless/io/body_file.h"
 #include "markerless/io/joint_map_file.h"
 #include "markerless/io/makehuman.h"
 #include "markerless/io/mesh_io.h"
 #include "markerless/io/motion_io.h"
 #include "markerless/util/error.h"
-#include "markerless/util/require.h"
 #include "markerless/util/file_util.h"
+#include "markerless/util/require.h"
 
 namespace markerless {
 
@@ -31,9 +32,16 @@ bool IsBuiltInSkinSpec(const std::string& spec) {
          spec.rfind("makehuman:", 0) == 0;
 }
 
-BodyModel BuildBody(const Skeleton& skeleton, const std::string& skin_spec,
+BodyModel BuildBody(const Skeleton& given_skeleton, const std::string& skin_spec,
                     const BodySourceOptions& options) {
-  MARKERLESS_CHECK(skeleton.NumJoints() > 0, "cannot build a body on an empty skeleton");
+  MARKERLESS_CHECK(given_skeleton.NumJoints() > 0, "cannot build a body on an empty skeleton");
+  Skeleton aligned;
+  if (options.align_hinges) {
+    Motion no_frames;
+    no_frames.frames.resize(0, given_skeleton.NumChannels());
+    aligned = AlignHingesForTracking(given_skeleton, no_frames).skeleton;
+  }
+  const Skeleton& skeleton = options.align_hinges ? aligned : given_skeleton;
   MARKERLESS_REQUIRE(options.joint_map.empty() || !IsBuiltInSkinSpec(skin_spec),
                      "--joint-map {} names the bones of a rigged mesh skin; skin '{}' is built "
                      "in (pass the character's mesh file as the skin)",

@@ -28,6 +28,10 @@ struct BodySourceOptions {
   TrackingLayoutOptions layout;         // the tracking DOF layout stored in the body
   double bvh_metres_per_unit = 0.0;     // BVH skeleton unit; 0: detect
   std::filesystem::path joint_map;      // a rigged mesh skin's joint map file ("" = by name)
+  // Build a body to track with: the skeleton's elbow and knee hinges are aligned to a rotation
+  // channel first (AlignHingesForTracking, tracking_layout.h; joint positions unchanged, channel
+  // values not, so a motion of the original skeleton does not play on it). Off for an actor.
+  bool align_hinges = false;
 };
 
 // The skeleton named by a skeleton spec (see above).

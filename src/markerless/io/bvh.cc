@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "markerless/body/skeleton_convert.h"
+#include "markerless/geometry/angles.h"
 #include "markerless/io/text_reader.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
@@ -22,7 +23,6 @@ namespace markerless {
 namespace {
 
 constexpr double kDegreesPerRadian = 180.0 / std::numbers::pi;
-constexpr double kRadiansPerDegree = std::numbers::pi / 180.0;
 constexpr double kMetresPerCmuUnit = 0.0254 / 0.45;  // ASF "length 0.45": 1 unit = 1/0.45 inch
 
 // Walks the tokens of a TextReader across lines (BVH has no comments).
@@ -408,7 +408,7 @@ BvhData ParseBvh(const std::string& text, const std::string& path_for_messages,
   for (int f = 0; f < stored_frames; ++f)
     for (int c = 0; c < num_channels; ++c) {
       const double value = values[static_cast<std::size_t>(f) * num_channels + c];
-      data.motion.frames(f, c) = value * (is_rotation[c] ? kRadiansPerDegree : metres_per_unit);
+      data.motion.frames(f, c) = value * (is_rotation[c] ? kDegree : metres_per_unit);
     }
   return data;
 }

@@ -19,6 +19,7 @@
 #include "markerless/io/toml_reader.h"
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
+#include "markerless/util/strings.h"
 
 namespace markerless {
 
@@ -27,18 +28,6 @@ namespace {
 constexpr int kMaxImageSize = 1 << 20;  // pixels per side
 constexpr int kMaxMatrixSide = 64;      // no calibration matrix is larger
 constexpr int kMaxNesting = 64;         // bracket depth accepted before OpenCV's parser
-
-std::string_view Trim(std::string_view text) {
-  const std::size_t first = text.find_first_not_of(" \t\r\n");
-  if (first == std::string_view::npos) return {};
-  return text.substr(first, text.find_last_not_of(" \t\r\n") - first + 1);
-}
-
-std::string Lower(std::string_view text) {
-  std::string lower(text);
-  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return lower;
-}
 
 // ---------------------------------------------------------------------------------------------
 // Error context: "path:line: camera 'name': key 'key': message".
@@ -170,22 +159,54 @@ Eigen::Vector3d RotationVector(const Eigen::Matrix3d& rotation) { return LogRota
 // ---------------------------------------------------------------------------------------------
 // OpenCV FileStorage helpers.
 
-// OpenCV 4.6's parsers recurse once per nesting level and overflow the stack on deeply nested
-// input (found by fuzzing): reject bracket nesting beyond kMaxNesting before handing it over.
+// Checks on FileStorage text before OpenCV 4.6 parses it (both found by fuzzing):
+//  - its parsers recurse once per nesting level and overflow the stack on deeply nested input:
+//    bracket nesting beyond kMaxNesting is refused;
+//  - its YAML parser loops forever on some lines dedented to a column that no enclosing block
+//    started at (e.g. "    a: 1\n  b  -\n\n"), which YAML does not allow anyway: in YAML text
+//    (not JSON or XML: the first non-blank character is not '{' or '<'), a line outside brackets
+//    that is less indented than the line before must start at the column of an enclosing line
+//    (the stack of columns of the lines above it that were each more indented than the one
+//    before; a document marker "---" starts it afresh).
 // Quoted scalars are skipped ("..." with backslash escapes, '...' with '' escapes, where a
-// quote starts a scalar: after a delimiter or at the start of a value), as are # comments.
-void CheckNesting(std::string_view text, const std::string& path) {
+// quote starts a scalar: after a delimiter or at the start of a value), as are # comments and
+// directive lines (%YAML); a line indented with a tab is not checked.
+void CheckFileStorageText(std::string_view text, const std::string& path) {
+  const std::size_t first = text.find_first_not_of(" \t\r\n");
+  const bool yaml = first != std::string_view::npos && text[first] != '{' && text[first] != '<';
+  std::vector<std::size_t> columns;  // enclosing block columns, innermost last
   int depth = 0;
-  std::size_t line = 1;
+  std::size_t line = 1, line_start = 0;
+  bool tab_indent = false;
   char previous = '\n';  // previous non-blank character outside quotes
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if (c == '\n') {
       ++line;
+      line_start = i + 1;
+      tab_indent = false;
       previous = '\n';
       continue;
     }
-    if (c == ' ' || c == '\t' || c == '\r') continue;
+    if (c == ' ' || c == '\t' || c == '\r') {
+      if (c == '\t' && previous == '\n') tab_indent = true;
+      continue;
+    }
+    if (yaml && previous == '\n' && depth == 0 && !tab_indent && c != '#' && c != '%') {
+      const std::size_t column = i - line_start;
+      if (column == 0 && text.substr(i, 3) == "---") {
+        columns.clear();
+      } else if (columns.empty() || column > columns.back()) {
+        columns.push_back(column);
+      } else {
+        while (!columns.empty() && columns.back() > column) columns.pop_back();
+        if (columns.empty() || columns.back() != column)
+          throw ParseError(path, line,
+                           fmt::format("bad indentation: the line starts at column {}, where no "
+                                       "enclosing block starts",
+                                       column + 1));
+      }
+    }
     const bool starts_value = std::string_view("\n:[{,-").find(previous) != std::string_view::npos;
     if ((c == '"' || c == '\'') && starts_value) {
       for (++i; i < text.size(); ++i) {
@@ -220,7 +241,7 @@ void CheckNesting(std::string_view text, const std::string& path) {
 // Opens FileStorage text from memory; ParseError with the parser's message (and line when the
 // parser gives one: OpenCV puts "(line): message" in cv::Exception::func).
 cv::FileStorage OpenFileStorage(const std::string& text, const std::string& path) {
-  CheckNesting(text, path);
+  CheckFileStorageText(text, path);
   try {
     cv::FileStorage storage(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
     if (!storage.isOpened()) throw ParseError(path, 0, "not an OpenCV FileStorage file");
@@ -939,12 +960,12 @@ Rig ReadQualisys(const std::filesystem::path& file) {
       throw ParseError(path, q.camera->line, "<camera> has no serial attribute");
     const Context c = Context(path).WithCamera(*serial, q.camera->line);
     if (const std::string* model = q.camera->Find("model")) {
-      const std::string lower = Lower(*model);
+      const std::string lower = ToLowerAscii(*model);
       if (lower.find("video") == std::string::npos && lower.find("none") == std::string::npos)
         continue;  // a marker-only camera
     }
     if (const std::string* rotation = q.camera->Find("viewrotation")) {
-      if (Trim(*rotation) != "0") {
+      if (TrimWhitespace(*rotation) != "0") {
         c.Fail("viewrotation", fmt::format("'{}' is not supported (only 0): rotate the calibration "
                                            "to the video's orientation first",
                                            *rotation));
@@ -958,7 +979,7 @@ Rig ReadQualisys(const std::filesystem::path& file) {
       const std::string* text = tag.Find(key);
       const std::string what = fmt::format("<{}> {}", tag.name, key);
       if (text == nullptr) c.AtLine(tag.line).Fail(what, "attribute missing");
-      const std::string value(Trim(*text));
+      const std::string value(TrimWhitespace(*text));
       char* end = nullptr;
       errno = 0;
       const double parsed = std::strtod(value.c_str(), &end);
@@ -1024,7 +1045,7 @@ Rig ReadQualisys(const std::filesystem::path& file) {
 CalibrationFormat DetectCalibrationFormat(const std::filesystem::path& path, bool for_writing) {
   std::error_code error;
   if (std::filesystem::is_directory(path, error)) return CalibrationFormat::kEasyMocap;
-  const std::string name = Lower(path.filename().string());
+  const std::string name = ToLowerAscii(path.filename().string());
   // For writing, "folder/" or a name without extension is an EasyMocap folder.
   if (for_writing && name.find('.') == std::string::npos) return CalibrationFormat::kEasyMocap;
   if (name == "intri.yml" || name == "extri.yml") return CalibrationFormat::kEasyMocap;
@@ -1086,7 +1107,7 @@ void WriteCalibration(const std::filesystem::path& path, const Rig& rig, Calibra
     case CalibrationFormat::kToml:
       return WriteToml(path, rig);
     case CalibrationFormat::kEasyMocap: {
-      const std::string name = Lower(path.filename().string());
+      const std::string name = ToLowerAscii(path.filename().string());
       const bool names_file = name == "intri.yml" || name == "extri.yml";
       return WriteEasyMocap(names_file ? path.parent_path() : path, rig);
     }
@@ -1102,7 +1123,7 @@ void WriteCalibration(const std::filesystem::path& path, const Rig& rig, Calibra
 }
 
 CalibrationFormat ParseCalibrationFormat(std::string_view name) {
-  const std::string lower = Lower(name);
+  const std::string lower = ToLowerAscii(name);
   if (lower == "auto") return CalibrationFormat::kAuto;
   if (lower == "opencv") return CalibrationFormat::kOpenCv;
   if (lower == "toml") return CalibrationFormat::kToml;

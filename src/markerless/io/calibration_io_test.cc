@@ -604,6 +604,12 @@ TEST(ReadCalibration, BadOpenCvFilesNameFileCameraAndKey) {
               HasSubstr(path.string() + ":3: nested more than 64 levels deep"));
   EXPECT_THAT(error_of("{\"a\": " + std::string(100000, '{') + "\n"),
               HasSubstr("nested more than 64 levels deep"));
+  // A line dedented to a column no enclosing block starts at: OpenCV 4.6's YAML parser loops
+  // forever on this one (found by fuzzing), so it is refused first.
+  EXPECT_THAT(error_of("%YAML:1.0\n    x: t\n  a  -\n\n"),
+              HasSubstr(path.string() + ":3: bad indentation: the line starts at column 3"));
+  EXPECT_THAT(error_of("%YAML:1.0\n---\ncameras:\n  - name: a\n     K: 1\n   t: 2\n"),
+              HasSubstr(":6: bad indentation"));
   // JSON too.
   const std::filesystem::path json = dir / "calib.json";
   WriteText(json,

@@ -65,29 +65,41 @@ bool StartsBefore(const toml::node& a, const toml::node& b) {
 // is_non_ascii_horizontal_whitespace misses most of U+00A1..U+049F), found by fuzzing
 // (scripts/fuzz.sh calibration_toml). So such text is refused here, naming the line, before
 // toml++ sees it. The scan follows TOML's four string forms and '#' comments; a string that a
-// newline ends early (an error for toml++ too) ends here as well.
+// newline ends early (an error for toml++ too) ends here as well. A quote starts a string only
+// where a key or value can start (at the start of a line or after '=', '[', '{', ',' or '.',
+// blanks between); elsewhere it is part of a bare token, as toml++ reads it (fuzzing found
+// "x = [[+++'''+++\u0194": toml++ reads +++'''+++ as one bad token and reaches the check on
+// the next character).
 void RefuseNonAsciiOutsideStrings(std::string_view text, const std::string& path) {
   enum class State { kOutside, kComment, kBasic, kLiteral, kMultiBasic, kMultiLiteral };
   State state = State::kOutside;
   std::size_t line = 1;
+  char previous = '\n';  // the last character outside strings that is not a blank
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     const auto starts = [&](std::string_view token) { return text.substr(i, token.size()) == token; };
     if (c == '\n') {
       ++line;
       if (state != State::kMultiBasic && state != State::kMultiLiteral) state = State::kOutside;
+      previous = '\n';
       continue;
     }
     switch (state) {
-      case State::kOutside:
+      case State::kOutside: {
         if (static_cast<unsigned char>(c) >= 0x80) {
           throw ParseError(path, line,
                            fmt::format("non-ASCII byte 0x{:02x} outside a string or comment (TOML "
                                        "allows non-ASCII text only in \"strings\" and comments)",
                                        static_cast<unsigned char>(c)));
         }
+        if (c == ' ' || c == '\t' || c == '\r') break;
+        const bool string_may_start =
+            std::string_view("\n=[{,.").find(previous) != std::string_view::npos;
+        previous = c;
         if (c == '#') {
           state = State::kComment;
+        } else if (!string_may_start) {
+          // a quote here is part of a bare token
         } else if (starts("\"\"\"")) {
           state = State::kMultiBasic;
           i += 2;
@@ -100,6 +112,7 @@ void RefuseNonAsciiOutsideStrings(std::string_view text, const std::string& path
           state = State::kLiteral;
         }
         break;
+      }
       case State::kComment:
         break;
       case State::kBasic:

@@ -112,6 +112,15 @@ TEST(ParseToml, NonAsciiOnlyInStringsAndComments) {
               HasSubstr("t.toml:2: non-ASCII byte 0xd0 outside a string or comment"));
   EXPECT_THAT(ErrorOf("a = 1\xc2\xa1\n"), HasSubstr("t.toml:1: non-ASCII byte 0xc2"));
   EXPECT_THAT(ErrorOf("s = \"open\n\xc2\xa1 = 2\n"), HasSubstr("t.toml:2: non-ASCII"));
+  // A quote inside a bare token does not start a string (toml++ reads "+++'''+++" as one bad
+  // token, then checks the next character: found by fuzzing).
+  EXPECT_THAT(ErrorOf("x = [[+++'''+++\xc6\x94\"\n"), HasSubstr("t.toml:1: non-ASCII byte 0xc6"));
+  // Quoted keys, dotted keys and strings in arrays and inline tables still start strings.
+  const TomlDocument quoted = ParseToml(
+      "\"k \xc3\xa9\" = 1\na.\"b \xc3\xa9\" = 2\nc = [\"\xc3\xa9\",'\xc3\xa9']\n"
+      "d = {e = \"\xc3\xa9\"}\n",
+      "q.toml");
+  EXPECT_EQ(quoted.Find("d")->Find("e")->string, "\xc3\xa9");
 }
 
 TEST(ParseToml, NestedTablesAreListedByTheirDottedNames) {

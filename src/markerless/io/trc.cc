@@ -15,23 +15,11 @@
 #include "markerless/util/error.h"
 #include "markerless/util/file_util.h"
 #include "markerless/util/require.h"
+#include "markerless/util/strings.h"
 
 namespace markerless {
 
 namespace {
-
-std::string_view Trim(std::string_view text) {
-  const std::size_t first = text.find_first_not_of(" \t\r\f\v");
-  if (first == std::string_view::npos) return {};
-  const std::size_t last = text.find_last_not_of(" \t\r\f\v");
-  return text.substr(first, last - first + 1);
-}
-
-std::string Lower(std::string_view text) {
-  std::string lower(text);
-  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return lower;
-}
 
 // The fields of a data row: tab-separated (empty fields kept) when the line has a tab, else
 // whitespace-separated tokens. Empty fields past `expected` (trailing tabs) are dropped.
@@ -45,7 +33,8 @@ std::vector<std::string_view> SplitFields(const TextReader& reader, std::size_t 
   std::size_t start = 0;
   while (true) {
     const std::size_t end = line.find('\t', start);
-    fields.push_back(Trim(line.substr(start, end == std::string_view::npos ? end : end - start)));
+    fields.push_back(
+        TrimWhitespace(line.substr(start, end == std::string_view::npos ? end : end - start)));
     if (end == std::string_view::npos) break;
     start = end + 1;
   }
@@ -56,7 +45,7 @@ std::vector<std::string_view> SplitFields(const TextReader& reader, std::size_t 
 // A coordinate: finite number, or NaN for a missing value (empty field or "nan").
 double Coordinate(const TextReader& reader, std::string_view field, std::string_view what) {
   if (field.empty()) return std::numeric_limits<double>::quiet_NaN();
-  const std::string lower = Lower(field);
+  const std::string lower = ToLowerAscii(field);
   if (lower == "nan" || lower == "-nan") return std::numeric_limits<double>::quiet_NaN();
   return reader.ParseNumber(field, what);
 }
@@ -109,7 +98,7 @@ MarkerTrajectories ParseTrc(std::string text, const std::string& path) {
   const int num_markers = HeaderInteger(reader, header_value("NumMarkers"), "NumMarkers");
   if (num_markers < 1) reader.Fail("NumMarkers must be at least 1");
   trajectories.units = header_value("Units");
-  const std::string units = Lower(trajectories.units);
+  const std::string units = ToLowerAscii(trajectories.units);
   double scale = 0.0;
   if (units == "m") {
     scale = 1.0;
@@ -188,7 +177,7 @@ MarkerTrajectories ParseTrc(std::string text, const std::string& path) {
 void WriteTrc(const std::filesystem::path& path, const MarkerTrajectories& trajectories,
               const TrcWriteOptions& options) {
   const std::string name = path.filename().string();
-  const std::string units = Lower(options.units);
+  const std::string units = ToLowerAscii(options.units);
   const double metres_to_unit = units == "m" ? 1.0 : units == "cm" ? 100.0 : units == "mm" ? 1000.0 : 0.0;
   MARKERLESS_REQUIRE(metres_to_unit > 0.0, "{}: TRC units '{}' is not one of m, cm, mm", name,
                      options.units);

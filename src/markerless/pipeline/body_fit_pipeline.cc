@@ -57,6 +57,7 @@ bool BodyFitSettings::Check(std::string* why) const {
 
 BodyModel BuildTemplateBody(const BodyFitSettings& settings, const BodySourceOptions& options) {
   BodySourceOptions source = options;
+  source.align_hinges = true;  // the fitted body is tracked with
   if (!settings.joint_map.empty()) source.joint_map = settings.joint_map;
   const Skeleton skeleton = LoadSkeletonSpec(settings.skeleton, source);
   try {

@@ -198,13 +198,16 @@ std::string SkeletonSpec(const ExperimentMotion& motion) {
 
 // Builds (or reuses) the body `skin` on the motion's skeleton as a body file.
 // `layout`: the tracking layout (the actor's does not matter).
+// `tracker`: a body to track with (its hinges aligned, BodySourceOptions::align_hinges).
 fs::path EnsureBody(const fs::path& path, const ExperimentMotion& motion, const std::string& skin,
-                    const ExperimentOptions& options, const TrackingLayoutOptions& layout = {}) {
+                    const ExperimentOptions& options, bool tracker,
+                    const TrackingLayoutOptions& layout = {}) {
   if (fs::exists(path) && !options.overwrite) return path;
   fs::create_directories(path.parent_path());
   BodySourceOptions source;
   source.makehuman_dir = options.makehuman_dir;
   source.layout = layout;
+  source.align_hinges = tracker;
   const BodyModel body = BuildBody(LoadSkeletonSpec(SkeletonSpec(motion), source), skin, source);
   SaveBody(path, body);
   return path;
@@ -421,8 +424,8 @@ ExperimentSummary RunExperimentPipeline(
   const Timer timer;
   fs::path first_capture, first_result;
   for (const ExperimentMotion& motion : options.motions) {
-    const fs::path actor = EnsureBody(options.out / "bodies" / (motion.name + "_actor.glb"),
-                                      motion, options.actor, options);
+    const fs::path actor = EnsureBody(options.out / "bodies" / (motion.name + "_actor.glb"), motion,
+                                      options.actor, options, /*tracker=*/false);
     const fs::path capture = EnsureCapture(motion, actor, options, report);
     for (const std::string& body : options.bodies) {
       // Tracker bodies carry the tracking layout (in the file name too); the actor's does not
@@ -430,9 +433,9 @@ ExperimentSummary RunExperimentPipeline(
       const TrackingLayoutOptions& l = options.layout;
       const std::string layout_label = fmt::format("{}{}{}", l.spine ? "_spine" : "",
                                                    l.ankles ? "_ankles" : "", l.wrists ? "_wrists" : "");
-      const fs::path body_file =
-          EnsureBody(options.out / "bodies" / (motion.name + "_" + Label(body) + layout_label + ".glb"),
-                     motion, body, options, options.layout);
+      const fs::path body_file = EnsureBody(
+          options.out / "bodies" / (motion.name + "_" + Label(body) + layout_label + ".glb"),
+          motion, body, options, /*tracker=*/true, options.layout);
       for (const std::string& schedule : options.schedules) {
         for (int k = 0; k < options.seeds; ++k) {
           fs::path result_dir;

@@ -6,15 +6,10 @@
 
 #include "markerless/util/error.h"
 #include "markerless/util/require.h"
+#include "markerless/util/strings.h"
 
 namespace markerless {
 namespace {
-
-std::string_view Trim(std::string_view text) {
-  while (!text.empty() && (text.front() == ' ' || text.front() == '\t')) text.remove_prefix(1);
-  while (!text.empty() && (text.back() == ' ' || text.back() == '\t')) text.remove_suffix(1);
-  return text;
-}
 
 // A non-negative integer filling all of `text`.
 std::optional<int> ParseIndex(std::string_view text) {
@@ -38,7 +33,7 @@ std::optional<double> ParseNumber(std::string_view text) {
 
 FrameRange ParseFrameRange(const std::string& spec, FrameRange available, std::string_view flag) {
   MARKERLESS_REQUIRE(available.Count() >= 1, "{}: there are no frames to choose from", flag);
-  const std::string_view text = Trim(spec);
+  const std::string_view text = TrimWhitespace(spec);
   if (text.empty()) return available;
   const std::size_t colon = text.find(':');
   if (colon == std::string_view::npos) {
@@ -52,8 +47,8 @@ FrameRange ParseFrameRange(const std::string& spec, FrameRange available, std::s
                      available.Count(), available.first, available.last, available.Count());
     return {available.first, available.first + *n - 1};
   }
-  const std::string_view a = Trim(text.substr(0, colon));
-  const std::string_view b = Trim(text.substr(colon + 1));
+  const std::string_view a = TrimWhitespace(text.substr(0, colon));
+  const std::string_view b = TrimWhitespace(text.substr(colon + 1));
   const std::optional<int> first = a.empty() ? std::optional<int>(available.first) : ParseIndex(a);
   const std::optional<int> last = b.empty() ? std::optional<int>(available.last) : ParseIndex(b);
   MARKERLESS_REQUIRE(first.has_value() && last.has_value() && !(a.empty() && b.empty()),

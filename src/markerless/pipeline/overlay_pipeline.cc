@@ -15,8 +15,9 @@
 #include "markerless/io/tracking_result.h"
 #include "markerless/pipeline/option_values.h"
 #include "markerless/util/error.h"
-#include "markerless/util/staged_directory.h"
 #include "markerless/util/require.h"
+#include "markerless/util/staged_directory.h"
+#include "markerless/util/strings.h"
 
 namespace markerless {
 
@@ -24,15 +25,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string_view Trim(std::string_view text) {
-  while (!text.empty() && (text.front() == ' ' || text.front() == '\t')) text.remove_prefix(1);
-  while (!text.empty() && (text.back() == ' ' || text.back() == '\t')) text.remove_suffix(1);
-  return text;
-}
-
 // A whole decimal integer (optional leading '-'), or nullopt.
 std::optional<int> ParseInt(std::string_view text) {
-  text = Trim(text);
+  text = TrimWhitespace(text);
   int value = 0;
   const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
   if (text.empty() || error != std::errc() || end != text.data() + text.size()) return std::nullopt;
@@ -44,7 +39,7 @@ std::vector<std::string> SplitNames(const std::string& text) {
   std::string_view rest = text;
   while (true) {
     const std::size_t comma = rest.find(',');
-    const std::string_view name = Trim(rest.substr(0, comma));
+    const std::string_view name = TrimWhitespace(rest.substr(0, comma));
     if (name.empty())
       MARKERLESS_THROW(InvalidInputError, "--cameras '{}': empty camera name", text);
     names.emplace_back(name);
@@ -58,7 +53,7 @@ std::vector<std::string> SplitNames(const std::string& text) {
 
 std::vector<int> ParseOverlayFrames(const std::string& text, const std::vector<int>& tracked,
                                     const std::string& flag) {
-  const std::string_view spec = Trim(text);
+  const std::string_view spec = TrimWhitespace(text);
   if (spec.empty()) return {};
   if (spec.find(',') == std::string_view::npos) {
     MARKERLESS_REQUIRE(!tracked.empty(), "{}: the result has no tracked frames", flag);
@@ -78,7 +73,7 @@ std::vector<int> ParseOverlayFrames(const std::string& text, const std::vector<i
       MARKERLESS_THROW(InvalidInputError,
                        "{} '{}': '{}' is not a frame number (expected a range N, A:B, A:, :B or "
                        "a list a,b,c)",
-                       flag, text, Trim(rest.substr(0, comma)));
+                       flag, text, TrimWhitespace(rest.substr(0, comma)));
     frames.insert(*frame);
     if (comma == std::string_view::npos) break;
     rest.remove_prefix(comma + 1);

@@ -172,6 +172,7 @@ BodyModel LoadTrackingBody(const TrackingPipelineOptions& options, const Capture
   }
   BodySourceOptions source = MakeBodySourceOptions(options.layout, options.makehuman_dir);
   source.joint_map = options.joint_map;
+  source.align_hinges = true;
   Skeleton skeleton;
   std::string skeleton_source;
   const fs::path truth_body = capture.dir() / kGroundTruthBody;

@@ -55,7 +55,7 @@ std::string FormatVector(const Eigen::Vector3d& v) {
 }
 
 // Per-thread rendering buffers (reused from item to item).
-struct RenderScratch {
+struct CameraFrameBuffers {
   RgbImage colour;
   BitMask mask;
 };
@@ -392,7 +392,7 @@ SynthSummary SynthesizeCapture(const Skeleton& skeleton, const Motion& motion,
 
   WorkerPool pool(options.threads);
   PerWorker<SkinningScratch> skin_scratch(pool, [&skinning] { return SkinningScratch(skinning); });
-  PerWorker<RenderScratch> render_scratch(pool);
+  PerWorker<CameraFrameBuffers> render_scratch(pool);
   std::vector<std::vector<Eigen::Vector3f>> block_vertices(kBlockFrames);
 
   for (int block_start = 0; block_start < num_frames; block_start += kBlockFrames) {
@@ -410,7 +410,7 @@ SynthSummary SynthesizeCapture(const Skeleton& skeleton, const Motion& motion,
       const int i = item / num_cameras, camera_index = item % num_cameras;
       const int frame = block_start + i;
       const Camera& camera = rig.cameras[camera_index];
-      RenderScratch& scratch = render_scratch.Local();
+      CameraFrameBuffers& scratch = render_scratch.Local();
       RandomStream random(options.seed,
                           SynthStreamId(SynthStream::kActorFrame, frame, camera_index));
       // Isolated: a nested parallel region inside must not pick up another item that would
@@ -447,7 +447,7 @@ SynthSummary SynthesizeCapture(const Skeleton& skeleton, const Motion& motion,
     pool.ForEach(block_size * num_cameras, [&](int item) {
       const int index = block_start + item / num_cameras, camera_index = item % num_cameras;
       const int period = index / bg_per_period, k = index % bg_per_period;
-      RenderScratch& scratch = render_scratch.Local();
+      CameraFrameBuffers& scratch = render_scratch.Local();
       RandomStream random(options.seed,
                           SynthStreamId(SynthStream::kBackgroundFrame, index, camera_index));
       pool.Isolated([&] {

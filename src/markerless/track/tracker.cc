@@ -29,7 +29,7 @@ namespace markerless {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kInfinite = std::numeric_limits<double>::infinity();
 constexpr int kMaxParticles = (1 << 20) - 2;  // particle slots of a stream id (slot N: resampling)
 constexpr int kMaxLayers = 2046;               // layer slots (slot M: the final resampling)
 constexpr int kHistory = 15;                   // frames in the lost-tracking running median
@@ -55,11 +55,18 @@ std::uint64_t StreamId(int frame, int layer, int slot) {
          (static_cast<std::uint64_t>(layer) << 20) | static_cast<std::uint64_t>(slot);
 }
 
+}  // namespace
+
+// The types AnnealedParticleFilter::Impl holds (a named namespace: a class with external linkage
+// should not have members of types with internal linkage).
+namespace tracker_internal {
+
 enum class DofKind { kLinear, kCircular };  // kLinear: translation or bounded angle
 
 struct DofInfo {
   DofKind kind = DofKind::kLinear;
-  double low = -kInf, high = kInf;
+  double low = -std::numeric_limits<double>::infinity(),
+         high = std::numeric_limits<double>::infinity();
   bool rotation = false;
   int group = -1;  // index into rotation groups, -1 for a single DOF
 };
@@ -79,6 +86,15 @@ struct ThreadScratch {
   SilhouetteRenderer part_renderer;  // one body part's triangles (no culling)
   BitMask part_mask;
 };
+
+}  // namespace tracker_internal
+
+namespace {
+
+using tracker_internal::DofInfo;
+using tracker_internal::DofKind;
+using tracker_internal::RotationGroup;
+using tracker_internal::ThreadScratch;
 
 bool IsCircularRotation(const StateDof& dof, bool rotation) {
   return rotation && (dof.limits.upper - dof.limits.lower >= 2.0 * kPi - 1e-9);
@@ -278,7 +294,7 @@ struct AnnealedParticleFilter::Impl {
                     std::vector<double>* out);
   struct SearchResult {
     Eigen::VectorXd state;
-    double energy = kInf;
+    double energy = kInfinite;
     int evaluations = 0;
   };
   // A recovery search (tracker.h file comment): K candidates from draw(i, random, row), then
@@ -468,7 +484,7 @@ void AnnealedParticleFilter::Impl::Anneal(const FrameObservations& obs, int fram
     stats.lambda = SolveAnnealingExponent(energies, alpha);
     AnnealingWeights(energies, stats.lambda, weights);
     stats.ess = EffectiveSampleSize(weights);
-    stats.min_energy = kInf;
+    stats.min_energy = kInfinite;
     double sum = 0.0;
     for (const double e : energies) {
       stats.min_energy = std::min(stats.min_energy, e);
@@ -605,7 +621,7 @@ void AnnealedParticleFilter::Impl::ComputeEstimate(const FrameObservations& obs,
     const Eigen::Vector3d a = EulerFromRotation(mean, group.order);
     const std::array<Eigen::Vector3d, 2> solutions = {
         a, Eigen::Vector3d(a[0] + kPi, kPi - a[1], a[2] + kPi)};
-    double best_cost = kInf;
+    double best_cost = kInfinite;
     Eigen::Vector3d chosen = a;
     for (const Eigen::Vector3d& solution : solutions) {
       Eigen::Vector3d candidate;
@@ -1250,7 +1266,7 @@ Eigen::VectorXd AnnealedParticleFilter::Impl::PlacedStandingState(
   // Move the root over the point, lowest skin vertex onto the floor up . x = 0.
   Eigen::VectorXd frame = layout.FrameFromState(state);
   PoseSkin(model, frame, &serial_scratch.skin);
-  double lowest = kInf;
+  double lowest = kInfinite;
   for (const Eigen::Vector3f& v : serial_scratch.skin.vertices)
     lowest = std::min(lowest, up.dot(v.cast<double>()));
   const Eigen::Vector3d root = serial_scratch.skin.world_from_joint[0].translation();
@@ -1284,7 +1300,7 @@ Eigen::VectorXd AnnealedParticleFilter::InitialiseStanding(const FrameObservatio
   const Eigen::VectorXd state = s.PlacedStandingState(first_frame, up, &translation);
 
   // Heading: world_from_root' = H(theta) world_from_root about the root's origin.
-  double best_energy = kInf;
+  double best_energy = kInfinite;
   Eigen::VectorXd best = state;
   for (int h = 0; h < kHeadings; ++h) {
     const double theta = 2.0 * kPi * h / kHeadings;
@@ -1418,8 +1434,8 @@ AutoStartReport AnnealedParticleFilter::InitialiseAuto(const FrameObservations& 
   } search_terms_off{s};
 
   AutoStartReport report;
-  report.energy = kInf;
-  report.sector_energy.assign(auto_options.headings, kInf);
+  report.energy = kInfinite;
+  report.sector_energy.assign(auto_options.headings, kInfinite);
   // Internal frame ids of the search's random streams: -1000 - 64 sector - step.
   const auto stream_frame = [](int sector, int step) { return -1000 - 64 * sector - step; };
   const double width = 2.0 * kPi / auto_options.headings;

@@ -2,6 +2,8 @@ markerless_add_library(util
   SOURCES error.cc random.cc progress.cc file_util.cc base64.cc data_path.cc staged_directory.cc parallel.cc
   PUBLIC_LINK fmt::fmt
   PRIVATE_LINK TBB::tbb Threads::Threads)
+# Its MARKERLESS_PARALLEL_STD_THREAD switch stays in its own translation unit in unity builds.
+set_source_files_properties(parallel.cc PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 # The random draws are bit-exact only if every floating-point operation is rounded as written:
 # GCC contracts a * b + c into an FMA by default even with -std=c++20 (random.h).
 set_source_files_properties(random.cc PROPERTIES
