@@ -845,7 +845,9 @@ std::string AnimatedBodyGlb(const BodyModel& body, const BodyAnimation& animatio
 // document is a glTF 2.0 one (asset.version "2.x") and every index it holds points into its
 // array (accessors -> bufferViews -> buffers; meshes' attributes, indices and materials; nodes'
 // meshes, skins, cameras and children; skins' matrices, skeleton and joints; scenes' nodes;
-// textures' images and samplers; the default scene). ParseError naming the first bad one.
+// textures' images and samplers; the default scene), and every skin has inverseBindMatrices
+// (optional in glTF, but Assimp 5.2.5 dereferences them: a second crash found by fuzzing).
+// ParseError naming the first bad one.
 void CheckForeignGltf(const GltfFile& file) {
   const Json& doc = file.doc;
   if (!doc.is_object()) Fail(file.path, "the glTF JSON is not an object");
@@ -917,6 +919,10 @@ void CheckForeignGltf(const GltfFile& file) {
     check_all(node, "children", "nodes", what);
   });
   each("skins", [&](const Json& skin, const std::string& what) {
+    if (!skin.contains("inverseBindMatrices"))
+      Fail(file.path, what + " has no \"inverseBindMatrices\" (optional in glTF, but Assimp 5.2, "
+                             "which reads glTF files from other tools, crashes without them; "
+                             "identity matrices will do)");
     check(skin, "inverseBindMatrices", "accessors", what);
     check(skin, "skeleton", "nodes", what);
     check_all(skin, "joints", "nodes", what);

@@ -688,6 +688,9 @@ TEST(BodyFile, ForeignGltfIsCheckedBeforeAssimpReadsIt) {
   Json bad_attribute = doc;
   bad_attribute["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 1000;
   EXPECT_THAT(error_of(bad_attribute), HasSubstr("attribute POSITION is 1000"));
+  Json no_matrices = doc;
+  no_matrices["skins"][0].erase("inverseBindMatrices");
+  EXPECT_THAT(error_of(no_matrices), HasSubstr("skins[0] has no \"inverseBindMatrices\""));
   EXPECT_EQ(error_of(doc), "(loaded)");
 }
 

@@ -167,7 +167,9 @@ Eigen::Vector3d RotationVector(const Eigen::Matrix3d& rotation) { return LogRota
 //    (not JSON or XML: the first non-blank character is not '{' or '<'), a line outside brackets
 //    that is less indented than the line before must start at the column of an enclosing line
 //    (the stack of columns of the lines above it that were each more indented than the one
-//    before; a document marker "---" starts it afresh).
+//    before; a document marker "---" starts it afresh);
+//  - it loops forever too on a line of four dashes and text ("----ab", then lines without a
+//    colon): a line starting "---" must be a document marker ("---" alone or before a blank).
 // Quoted scalars are skipped ("..." with backslash escapes, '...' with '' escapes, where a
 // quote starts a scalar: after a delimiter or at the start of a value), as are # comments and
 // directive lines (%YAML); a line indented with a tab is not checked.
@@ -195,6 +197,11 @@ void CheckFileStorageText(std::string_view text, const std::string& path) {
     if (yaml && previous == '\n' && depth == 0 && !tab_indent && c != '#' && c != '%') {
       const std::size_t column = i - line_start;
       if (column == 0 && text.substr(i, 3) == "---") {
+        const char next = i + 3 < text.size() ? text[i + 3] : '\n';
+        if (next != ' ' && next != '\t' && next != '\r' && next != '\n')
+          throw ParseError(path, line,
+                           "a line starting with '---' must be a document marker ('---' alone "
+                           "or followed by a blank)");
         columns.clear();
       } else if (columns.empty() || column > columns.back()) {
         columns.push_back(column);

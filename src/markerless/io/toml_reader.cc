@@ -75,6 +75,7 @@ void RefuseNonAsciiOutsideStrings(std::string_view text, const std::string& path
   State state = State::kOutside;
   std::size_t line = 1;
   char previous = '\n';  // the last character outside strings that is not a blank
+  std::size_t string_line = 0;  // where the string being scanned started
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     const auto starts = [&](std::string_view token) { return text.substr(i, token.size()) == token; };
@@ -101,14 +102,18 @@ void RefuseNonAsciiOutsideStrings(std::string_view text, const std::string& path
         } else if (!string_may_start) {
           // a quote here is part of a bare token
         } else if (starts("\"\"\"")) {
+          string_line = line;
           state = State::kMultiBasic;
           i += 2;
         } else if (starts("'''")) {
+          string_line = line;
           state = State::kMultiLiteral;
           i += 2;
         } else if (c == '"') {
+          string_line = line;
           state = State::kBasic;
         } else if (c == '\'') {
+          string_line = line;
           state = State::kLiteral;
         }
         break;
@@ -141,6 +146,11 @@ void RefuseNonAsciiOutsideStrings(std::string_view text, const std::string& path
         break;
     }
   }
+  // An unterminated string is an error for toml++ too, but where it reads on from depends on its
+  // recovery, not on this scan (fuzzing: an unclosed """ followed by non-ASCII after a value
+  // reached the same undefined behaviour), so it is refused here.
+  if (state != State::kOutside && state != State::kComment)
+    throw ParseError(path, string_line, "a string opened here is never closed");
 }
 
 class Converter {

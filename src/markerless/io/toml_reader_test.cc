@@ -115,6 +115,10 @@ TEST(ParseToml, NonAsciiOnlyInStringsAndComments) {
   // A quote inside a bare token does not start a string (toml++ reads "+++'''+++" as one bad
   // token, then checks the next character: found by fuzzing).
   EXPECT_THAT(ErrorOf("x = [[+++'''+++\xc6\x94\"\n"), HasSubstr("t.toml:1: non-ASCII byte 0xc6"));
+  // An unclosed multi-line string: where toml++ reads on from is its own business (fuzzing found
+  // the undefined behaviour behind one), so it is refused here.
+  EXPECT_THAT(ErrorOf("[cam1]\nname = \"\"\"am1\"\ns\n\n3error = \xd0\x9d0\n"),
+              HasSubstr("t.toml:2: a string opened here is never closed"));
   // Quoted keys, dotted keys and strings in arrays and inline tables still start strings.
   const TomlDocument quoted = ParseToml(
       "\"k \xc3\xa9\" = 1\na.\"b \xc3\xa9\" = 2\nc = [\"\xc3\xa9\",'\xc3\xa9']\n"
