@@ -8,6 +8,7 @@
 #include <unordered_set>
 #include <vector>
 
+#include "markerless/body/kinematics.h"
 #include "markerless/util/error.h"
 
 namespace markerless {
@@ -274,14 +275,8 @@ SkeletonMotion AlignHingeAxes(const Skeleton& skeleton, const Motion& motion,
                    motion.frames.cols(), skeleton.NumChannels());
   const int num_joints = skeleton.NumJoints();
   if (aligned) aligned->clear();
-  // World rotation of every joint frame at rest (G_j).
-  std::vector<Eigen::Matrix3d> world_from_joint_rest(num_joints);
-  for (int j = 0; j < num_joints; ++j) {
-    const Joint& joint = skeleton.joint(j);
-    world_from_joint_rest[j] =
-        (joint.parent < 0 ? Eigen::Matrix3d::Identity() : world_from_joint_rest[joint.parent]) *
-        joint.parent_from_joint_rest;
-  }
+  JointTransforms rest;  // world_from_joint at the rest pose (its rotation: G_j)
+  ComputeJointTransforms(skeleton, skeleton.RestFrame(), &rest);
   // B per joint (identity where nothing changes).
   std::vector<Eigen::Matrix3d> alignment(num_joints, Eigen::Matrix3d::Identity());
   std::vector<char> changed(num_joints, 0);
@@ -297,7 +292,7 @@ SkeletonMotion AlignHingeAxes(const Skeleton& skeleton, const Motion& motion,
         child_translates = child_translates || !IsRotation(type);
     if (rotations < 3 || child_translates || changed[hinge.joint]) continue;
     const Eigen::Vector3d axis =
-        (world_from_joint_rest[hinge.joint].transpose() * hinge.axis_in_world).normalized();
+        (rest[hinge.joint].linear().transpose() * hinge.axis_in_world).normalized();
     int closest = 0;
     for (int k = 1; k < 3; ++k)
       if (std::abs(axis[k]) > std::abs(axis[closest])) closest = k;
