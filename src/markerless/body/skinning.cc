@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <utility>
 
 #include "markerless/util/error.h"
 
@@ -43,6 +44,30 @@ void SkinGroupGeneric(const SkinningGroup& group, const SkinningMatrices& world_
     Eigen::Matrix4f blended = weights[0] * world_from_bind[joints[0]];
     for (int k = 1; k < num_influences; ++k) blended += weights[k] * world_from_bind[joints[k]];
     out[group.vertex[i]] = (blended * group.bind_position[i]).head<3>();
+  }
+}
+
+// Every group into out[group.vertex[i]].
+void SkinGroups(const std::vector<SkinningGroup>& groups, const SkinningMatrices& world_from_bind,
+                Eigen::Vector3f* out) {
+  for (const SkinningGroup& group : groups) {
+    switch (group.num_influences) {
+      case 1:
+        SkinGroupFixed<1>(group, world_from_bind, out);
+        break;
+      case 2:
+        SkinGroupFixed<2>(group, world_from_bind, out);
+        break;
+      case 3:
+        SkinGroupFixed<3>(group, world_from_bind, out);
+        break;
+      case 4:
+        SkinGroupFixed<4>(group, world_from_bind, out);
+        break;
+      default:
+        SkinGroupGeneric(group, world_from_bind, out);
+        break;
+    }
   }
 }
 
@@ -95,36 +120,67 @@ SkinningScratch::SkinningScratch(const SkinningModel& model)
       world_from_bind(model.NumJoints(), Eigen::Matrix4f::Identity()),
       vertices(model.NumVertices(), Eigen::Vector3f::Zero()) {}
 
-void SkinFromJointTransforms(const SkinningModel& model, const JointTransforms& world_from_joint,
-                             SkinningScratch* scratch) {
+void ComputeSkinningMatrices(const SkinningModel& model, const JointTransforms& world_from_joint,
+                             SkinningMatrices* world_from_bind) {
   const int num_joints = model.NumJoints();
   assert(static_cast<int>(world_from_joint.size()) == num_joints);
-  if (static_cast<int>(scratch->world_from_bind.size()) != num_joints)
-    scratch->world_from_bind.assign(num_joints, Eigen::Matrix4f::Identity());
-  if (static_cast<int>(scratch->vertices.size()) != model.NumVertices())
-    scratch->vertices.resize(model.NumVertices());
-
+  if (static_cast<int>(world_from_bind->size()) != num_joints)
+    world_from_bind->assign(num_joints, Eigen::Matrix4f::Identity());
   // T_i = world_from_joint_i(q) * joint_from_world_i(bind), composed as affine 3x4 blocks.
   for (int j = 0; j < num_joints; ++j) {
     const Eigen::Matrix3f rotation = world_from_joint[j].linear().cast<float>();
     const Eigen::Vector3f translation = world_from_joint[j].translation().cast<float>();
     const Eigen::Matrix<float, 3, 4>& bind_inverse = model.bind_inverse()[j];
-    Eigen::Matrix4f& out = scratch->world_from_bind[j];
+    Eigen::Matrix4f& out = (*world_from_bind)[j];
     out.topLeftCorner<3, 3>().noalias() = rotation * bind_inverse.leftCols<3>();
     out.topRightCorner<3, 1>().noalias() = rotation * bind_inverse.col(3) + translation;
     out.row(3) << 0.0f, 0.0f, 0.0f, 1.0f;
   }
+}
 
-  Eigen::Vector3f* out = scratch->vertices.data();
-  for (const SkinningGroup& group : model.groups()) {
-    switch (group.num_influences) {
-      case 1: SkinGroupFixed<1>(group, scratch->world_from_bind, out); break;
-      case 2: SkinGroupFixed<2>(group, scratch->world_from_bind, out); break;
-      case 3: SkinGroupFixed<3>(group, scratch->world_from_bind, out); break;
-      case 4: SkinGroupFixed<4>(group, scratch->world_from_bind, out); break;
-      default: SkinGroupGeneric(group, scratch->world_from_bind, out); break;
+void SkinFromJointTransforms(const SkinningModel& model, const JointTransforms& world_from_joint,
+                             SkinningScratch* scratch) {
+  ComputeSkinningMatrices(model, world_from_joint, &scratch->world_from_bind);
+  if (static_cast<int>(scratch->vertices.size()) != model.NumVertices())
+    scratch->vertices.resize(model.NumVertices());
+  SkinGroups(model.groups(), scratch->world_from_bind, scratch->vertices.data());
+}
+
+SkinningSubset::SkinningSubset(const SkinningModel& model, std::span<const int> vertices)
+    : num_vertices_(static_cast<int>(vertices.size())) {
+  // Where each mesh vertex sits in the model's groups: (group, index in the group).
+  std::vector<std::pair<int, int>> place(model.NumVertices(), {-1, -1});
+  const std::vector<SkinningGroup>& groups = model.groups();
+  for (int g = 0; g < static_cast<int>(groups.size()); ++g)
+    for (int i = 0; i < groups[g].NumVertices(); ++i) place[groups[g].vertex[i]] = {g, i};
+  std::vector<int> subset_group(groups.size(), -1);
+  for (int k = 0; k < num_vertices_; ++k) {
+    const int v = vertices[k];
+    if (v < 0 || v >= model.NumVertices())
+      MARKERLESS_THROW(InvalidInputError, "skinning subset: vertex {} outside the {} vertices", v,
+                       model.NumVertices());
+    const auto [g, i] = place[v];
+    const SkinningGroup& from = groups[g];
+    if (subset_group[g] < 0) {
+      subset_group[g] = static_cast<int>(groups_.size());
+      groups_.emplace_back().num_influences = from.num_influences;
     }
+    SkinningGroup& to = groups_[subset_group[g]];
+    const int count = from.num_influences;
+    to.vertex.push_back(k);
+    to.joints.insert(to.joints.end(), from.joints.begin() + i * count,
+                     from.joints.begin() + (i + 1) * count);
+    to.weights.insert(to.weights.end(), from.weights.begin() + i * count,
+                      from.weights.begin() + (i + 1) * count);
+    to.bind_position.push_back(from.bind_position[i]);
   }
+}
+
+void SkinSubset(const SkinningSubset& subset, const SkinningMatrices& world_from_bind,
+                std::vector<Eigen::Vector3f>* vertices) {
+  if (static_cast<int>(vertices->size()) != subset.NumVertices())
+    vertices->resize(subset.NumVertices());
+  SkinGroups(subset.groups(), world_from_bind, vertices->data());
 }
 
 void PoseSkin(const SkinningModel& model, const Eigen::Ref<const Eigen::VectorXd>& frame,

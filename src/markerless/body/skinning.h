@@ -20,6 +20,7 @@
 #include <Eigen/Geometry>
 #include <Eigen/StdVector>
 
+#include <span>
 #include <vector>
 
 #include "markerless/body/body_model.h"
@@ -86,6 +87,35 @@ void PoseSkin(const SkinningModel& model, const Eigen::Ref<const Eigen::VectorXd
 // and vertices. scratch->world_from_joint is not read.
 void SkinFromJointTransforms(const SkinningModel& model, const JointTransforms& world_from_joint,
                              SkinningScratch* scratch);
+
+// The skinning matrices alone: world_from_bind[i] = T_i(q) from world_from_joint (resized to the
+// model's joints). SkinFromJointTransforms = this + the vertices.
+void ComputeSkinningMatrices(const SkinningModel& model, const JointTransforms& world_from_joint,
+                             SkinningMatrices* world_from_bind);
+
+// Some of a model's vertices, skinned on their own (SkinSubset): e.g. the vertices that the joints
+// moving in one annealing layer can move (track/incremental_energy.h). Subset vertex k is mesh
+// vertex vertices[k]; it gets exactly the bits SkinFromJointTransforms gives that vertex (same
+// influences in the same order, same arithmetic).
+class SkinningSubset {
+ public:
+  SkinningSubset() = default;
+  // InvalidInputError for an index outside the model's vertices.
+  SkinningSubset(const SkinningModel& model, std::span<const int> vertices);
+
+  int NumVertices() const { return num_vertices_; }
+  // As SkinningModel::groups(), with SkinningGroup::vertex = the subset index.
+  const std::vector<SkinningGroup>& groups() const { return groups_; }
+
+ private:
+  int num_vertices_ = 0;
+  std::vector<SkinningGroup> groups_;
+};
+
+// (*vertices)[k] = the posed subset vertex k (resized to subset.NumVertices()), from skinning
+// matrices computed by ComputeSkinningMatrices (or PoseSkin) for the subset's model.
+void SkinSubset(const SkinningSubset& subset, const SkinningMatrices& world_from_bind,
+                std::vector<Eigen::Vector3f>* vertices);
 
 // Area-weighted vertex normals of scratch->vertices (outward for a counter-clockwise mesh):
 //   n_v = normalise(sum over triangles t at v of (b - a) x (c - a)).

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <thread>
+#include <vector>
 
 #include "markerless/body/body_builders.h"
 #include "markerless/body/humanoid.h"
@@ -140,6 +141,35 @@ TEST(Skinning, RandomWeightBodyUsesSeveralInfluenceGroups) {
     total += model.groups()[g].NumVertices();
   }
   EXPECT_EQ(total, model.NumVertices());
+}
+
+// A subset of the vertices, skinned on its own, gets the bits of the full skinning (several
+// influence groups, any order, repeats allowed).
+TEST(Skinning, SubsetGetsTheFullSkinningsBits) {
+  const Skeleton skeleton = MakeSampleHumanoid();
+  const SkinningModel model(RandomWeightBody(skeleton, 3));
+  RandomStream random(17);
+  std::vector<int> vertices;
+  for (int v = model.NumVertices() - 1; v >= 0; v -= 3) vertices.push_back(v);
+  vertices.push_back(0);
+  vertices.push_back(0);
+  const SkinningSubset subset(model, vertices);
+  EXPECT_EQ(subset.NumVertices(), static_cast<int>(vertices.size()));
+  EXPECT_GT(subset.groups().size(), 1u);
+  SkinningScratch scratch(model);
+  std::vector<Eigen::Vector3f> posed;
+  for (int trial = 0; trial < 5; ++trial) {
+    PoseSkin(model, RandomFrameWithinLimits(skeleton, &random), &scratch);
+    SkinningMatrices matrices;
+    ComputeSkinningMatrices(model, scratch.world_from_joint, &matrices);
+    SkinSubset(subset, matrices, &posed);
+    ASSERT_EQ(posed.size(), vertices.size());
+    for (std::size_t k = 0; k < vertices.size(); ++k)
+      for (int c = 0; c < 3; ++c)
+        ASSERT_EQ(posed[k][c], scratch.vertices[vertices[k]][c]) << k;
+  }
+  EXPECT_THROW(SkinningSubset(model, std::vector<int>{model.NumVertices()}), InvalidInputError);
+  EXPECT_THROW(SkinningSubset(model, std::vector<int>{-1}), InvalidInputError);
 }
 
 TEST(Skinning, PoseSkinAllocatesNothingAfterWarmUp) {

@@ -172,7 +172,8 @@ Eigen::Vector3d RotationVector(const Eigen::Matrix3d& rotation) { return LogRota
 //    colon): a line starting "---" must be a document marker ("---" alone or before a blank).
 // Quoted scalars are skipped ("..." with backslash escapes, '...' with '' escapes, where a
 // quote starts a scalar: after a delimiter or at the start of a value), as are # comments and
-// directive lines (%YAML); a line indented with a tab is not checked.
+// whole directive lines (%YAML, brackets in them included); a line indented with a tab is not
+// checked.
 void CheckFileStorageText(std::string_view text, const std::string& path) {
   const std::size_t first = text.find_first_not_of(" \t\r\n");
   const bool yaml = first != std::string_view::npos && text[first] != '{' && text[first] != '<';
@@ -231,7 +232,11 @@ void CheckFileStorageText(std::string_view text, const std::string& path) {
       previous = c;
       continue;
     }
-    if (c == '#' && (previous == '\n' || (i > 0 && (text[i - 1] == ' ' || text[i - 1] == '\t')))) {
+    // A comment, or a directive line (%YAML:1.0): skipped whole, so that a bracket in it opens
+    // nothing (fuzzing: "%YAML:1.[" hid the bad indentation below it from this check).
+    if ((c == '#' &&
+         (previous == '\n' || (i > 0 && (text[i - 1] == ' ' || text[i - 1] == '\t')))) ||
+        (c == '%' && previous == '\n')) {
       while (i + 1 < text.size() && text[i + 1] != '\n') ++i;
       continue;
     }

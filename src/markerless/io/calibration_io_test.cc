@@ -610,6 +610,10 @@ TEST(ReadCalibration, BadOpenCvFilesNameFileCameraAndKey) {
               HasSubstr(path.string() + ":3: bad indentation: the line starts at column 3"));
   EXPECT_THAT(error_of("%YAML:1.0\n---\ncameras:\n  - name: a\n     K: 1\n   t: 2\n"),
               HasSubstr(":6: bad indentation"));
+  // A bracket in the %YAML line opens nothing (fuzzing: "%YAML:1.[" hid this dedent, another
+  // endless loop, from the check).
+  EXPECT_THAT(error_of("%YAML:1.[\n -L\n-\n-"),
+              HasSubstr(path.string() + ":3: bad indentation: the line starts at column 1"));
   // Four dashes and text, then lines without a colon: another OpenCV 4.6 endless loop.
   EXPECT_THAT(error_of("%YAML:1.0\n----ab\nK\nK\n"),
               HasSubstr(":2: a line starting with '---' must be a document marker"));

@@ -59,6 +59,39 @@ bool StartsBefore(const toml::node& a, const toml::node& b) {
   return pa.line != pb.line ? pa.line < pb.line : pa.column < pb.column;
 }
 
+// The text after a backslash in a basic string (text[i] == '\\', on line `line`). toml++ 3.3.0
+// passes it to the same incomplete whitespace test (fuzzing: `"""` and a backslash before U+FEFC),
+// so non-ASCII text is refused there: right after the backslash (never a TOML escape) and, in
+// multi-line strings, as the first character after a line-ending backslash and the blanks and line
+// breaks it trims (valid TOML, which toml++ would misread).
+void RefuseEscapedNonAscii(std::string_view text, std::size_t i, std::size_t line, bool multi_line,
+                           const std::string& path) {
+  const auto non_ascii = [&](std::size_t k) {
+    return k < text.size() && static_cast<unsigned char>(text[k]) >= 0x80;
+  };
+  if (non_ascii(i + 1))
+    throw ParseError(path, line,
+                     "a backslash before non-ASCII text (not a TOML escape: \\n, \\t, \\\", "
+                     "\\\\, \\uXXXX, ...)");
+  if (!multi_line) return;
+  std::size_t k = i + 1;
+  std::size_t k_line = line;
+  bool line_break = false;
+  while (k < text.size() && std::string_view(" \t\r\n").find(text[k]) != std::string_view::npos) {
+    if (text[k] == '\n') {
+      ++k_line;
+      line_break = true;
+    }
+    ++k;
+  }
+  if (k > i + 1 && non_ascii(k))
+    throw ParseError(path, k_line,
+                     line_break ? "non-ASCII text right after a line-ending backslash: the TOML "
+                                  "reader (toml++ 3.3) misreads it; join the lines or start the "
+                                  "line with an ASCII character"
+                                : "a line-ending backslash must end its line");
+}
+
 // TOML 1.0 allows non-ASCII text only inside strings and comments (whitespace is space and tab,
 // bare keys are ASCII). toml++ 3.3.0 (Debian 12) reaches __builtin_unreachable — undefined
 // behaviour — for some non-ASCII characters right after a value (e.g. "72.\u041a": its
@@ -122,6 +155,7 @@ void RefuseNonAsciiOutsideStrings(std::string_view text, const std::string& path
         break;
       case State::kBasic:
         if (c == '\\') {
+          RefuseEscapedNonAscii(text, i, line, /*multi_line=*/false, path);
           if (i + 1 < text.size() && text[i + 1] != '\n') ++i;  // the escaped character
         } else if (c == '"') {
           state = State::kOutside;
@@ -132,6 +166,7 @@ void RefuseNonAsciiOutsideStrings(std::string_view text, const std::string& path
         break;
       case State::kMultiBasic:
         if (c == '\\') {
+          RefuseEscapedNonAscii(text, i, line, /*multi_line=*/true, path);
           if (i + 1 < text.size() && text[i + 1] != '\n') ++i;
         } else if (starts("\"\"\"")) {
           state = State::kOutside;

@@ -117,7 +117,7 @@ TEST(ParseToml, NonAsciiOnlyInStringsAndComments) {
   EXPECT_THAT(ErrorOf("x = [[+++'''+++\xc6\x94\"\n"), HasSubstr("t.toml:1: non-ASCII byte 0xc6"));
   // An unclosed multi-line string: where toml++ reads on from is its own business (fuzzing found
   // the undefined behaviour behind one), so it is refused here.
-  EXPECT_THAT(ErrorOf("[cam1]\nname = \"\"\"am1\"\ns\n\n3error = \xd0\x9d0\n"),
+  EXPECT_THAT(ErrorOf("[cam1]\nname = \"\"\"am1\"\ns\n\n3error = \xd0\x9d" "0\n"),
               HasSubstr("t.toml:2: a string opened here is never closed"));
   // Quoted keys, dotted keys and strings in arrays and inline tables still start strings.
   const TomlDocument quoted = ParseToml(
@@ -125,6 +125,21 @@ TEST(ParseToml, NonAsciiOnlyInStringsAndComments) {
       "d = {e = \"\xc3\xa9\"}\n",
       "q.toml");
   EXPECT_EQ(quoted.Find("d")->Find("e")->string, "\xc3\xa9");
+  // After a backslash in a basic string toml++ tests the next character with the same incomplete
+  // whitespace function (fuzzing: a backslash before U+FEFC in a multi-line string).
+  EXPECT_THAT(ErrorOf("[cam1]\nname = \"\"\"am1\n\n\"\\\xef\xbb\xbc\n\"\"\"\n"),
+              HasSubstr("t.toml:4: a backslash before non-ASCII text"));
+  EXPECT_THAT(ErrorOf("name = \"a\\\xc2\xa1\"\n"),
+              HasSubstr("t.toml:1: a backslash before non-ASCII"));
+  // A line-ending backslash trims the line break and the blanks after it; the first character
+  // it keeps must be ASCII (valid TOML that toml++ 3.3 would misread).
+  EXPECT_THAT(ErrorOf("name = \"\"\"a \\\n\n   \xd0\x9a\"\"\"\n"),
+              HasSubstr("t.toml:3: non-ASCII text right after a line-ending backslash"));
+  EXPECT_THAT(ErrorOf("name = \"\"\"a \\  \xd0\x9a\"\"\"\n"),
+              HasSubstr("t.toml:1: a line-ending backslash must end its line"));
+  // ASCII after a line-ending backslash, and non-ASCII later on that line, are read.
+  const TomlDocument trimmed = ParseToml("name = \"\"\"a \\\n   b\xd0\x9a\"\"\"\n", "l.toml");
+  EXPECT_EQ(trimmed.tables[0].entries[0].second.string, "a b\xd0\x9a");
 }
 
 TEST(ParseToml, NestedTablesAreListedByTheirDottedNames) {

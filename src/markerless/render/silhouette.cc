@@ -1436,18 +1436,41 @@ int SilhouetteRenderer::ClipTriangle(const Camera& camera,
 void SilhouetteRenderer::Render(const Camera& camera,
                                 std::span<const Eigen::Vector3f> world_vertices,
                                 std::span<const Eigen::Vector3i> triangles, BitMask* mask) {
+  RenderEach(camera, world_vertices,
+             std::span<const std::span<const Eigen::Vector3i>>(&triangles, 1),
+             std::span<BitMask* const>(&mask, 1));
+}
+
+bool SilhouetteRenderer::RenderEach(const Camera& camera,
+                                    std::span<const Eigen::Vector3f> world_vertices,
+                                    std::span<const std::span<const Eigen::Vector3i>> triangle_sets,
+                                    std::span<BitMask* const> masks) {
+  if (triangle_sets.size() != masks.size())
+    MARKERLESS_THROW(InvalidInputError, "silhouette: {} triangle sets but {} masks",
+                     triangle_sets.size(), masks.size());
   SetUpCamera(camera);
-  const int width = camera.width, height = camera.height;
-  mask->Resize(width, height);
+  const std::uint32_t num_vertices = static_cast<std::uint32_t>(world_vertices.size());
+  for (const std::span<const Eigen::Vector3i> triangles : triangle_sets)
+    CheckIndices(triangles, num_vertices);
   const std::uint32_t any_code = ProjectVertices(camera, world_vertices);
   // Culling is exact for a closed mesh only when nothing is clipped (SilhouetteRenderOptions).
   const bool cull = options_.closed_mesh && any_code == 0;
-  const std::uint32_t num_vertices = static_cast<std::uint32_t>(world_vertices.size());
+  for (std::size_t k = 0; k < triangle_sets.size(); ++k) {
+    masks[k]->Resize(camera.width, camera.height);
+    RasterizeProjected(camera, world_vertices, triangle_sets[k], any_code, cull, masks[k]);
+  }
+  return any_code == 0;
+}
+
+void SilhouetteRenderer::RasterizeProjected(const Camera& camera,
+                                            std::span<const Eigen::Vector3f> world_vertices,
+                                            std::span<const Eigen::Vector3i> triangles,
+                                            std::uint32_t any_code, bool cull, BitMask* mask) {
+  const int width = camera.width, height = camera.height;
   // Triangles wholly inside the clip volume are rasterised from the per-vertex projection in two
   // passes: a branch-free selection (most triangles at tracking resolutions hold no pixel centre
   // or face away), then the kept ones. When some vertex has a clip code, the triangles with one
   // are clipped afterwards.
-  CheckIndices(triangles, num_vertices);
   const std::size_t num_triangles = triangles.size();
   // The selection writes up to 8 entries past the counts; the AVX2 one splits kept_ into lists
   // of up to num_triangles + 8: other boxes, then one per batch class.

@@ -64,6 +64,17 @@ class SilhouetteRenderer {
   void Render(const Camera& camera, std::span<const Eigen::Vector3f> world_vertices,
               std::span<const Eigen::Vector3i> triangles, BitMask* mask);
 
+  // Several triangle sets over one vertex array, each into its own mask, with one projection:
+  // (*masks[k]) gets exactly what Render(camera, world_vertices, triangle_sets[k], ...) gives,
+  // the culling decided over all of world_vertices as Render does, so that the union of the
+  // masks is the mask of the union of the sets (the tracker keeps a body's parts apart:
+  // track/incremental_energy.h). Returns true when no vertex needed clipping (then, with
+  // closed_mesh, back faces were culled). Same errors as Render; InvalidInputError when the
+  // counts of sets and masks differ.
+  bool RenderEach(const Camera& camera, std::span<const Eigen::Vector3f> world_vertices,
+                  std::span<const std::span<const Eigen::Vector3i>> triangle_sets,
+                  std::span<BitMask* const> masks);
+
   // For tests and debugging (allocates): the projected, clipped polygon of every triangle that
   // Render rasterises, in pixel coordinates before the fixed-point snap (triangle t -> (*polygons)[t],
   // empty when it is culled, degenerate or clipped away). Render covers the fan
@@ -84,6 +95,11 @@ class SilhouetteRenderer {
   // clip_code_ / box_; returns the OR of the codes.
   std::uint32_t ProjectVertices(const Camera& camera,
                                 std::span<const Eigen::Vector3f> world_vertices);
+  // Rasterises triangles of the vertices ProjectVertices projected (any_code: its result) into
+  // mask (already sized and cleared, or holding earlier triangles of the same call).
+  void RasterizeProjected(const Camera& camera, std::span<const Eigen::Vector3f> world_vertices,
+                          std::span<const Eigen::Vector3i> triangles, std::uint32_t any_code,
+                          bool cull, BitMask* mask);
   // Clips a triangle that is not wholly inside the clip volume; its projected polygon goes to
   // polygon_pixels_ / polygon_fixed_. Returns the number of polygon vertices (0: nothing left).
   int ClipTriangle(const Camera& camera, std::span<const Eigen::Vector3f> world_vertices,

@@ -6,6 +6,7 @@ markerless_add_library(track
     distance_transform.cc
     observation.cc
     energy.cc
+    incremental_energy.cc
     annealing.cc
     part_diagnostics.cc
     state_corruption.cc
@@ -20,6 +21,7 @@ markerless_add_test(track annealing_test SOURCES annealing_test.cc LINK markerle
 markerless_add_test(track distance_transform_test SOURCES distance_transform_test.cc LINK markerless_track markerless_allocation_counter)
 markerless_add_test(track observation_test SOURCES observation_test.cc LINK markerless_track markerless_allocation_counter)
 markerless_add_test(track energy_test SOURCES energy_test.cc LINK markerless_track markerless_allocation_counter)
+markerless_add_test(track incremental_energy_test SOURCES incremental_energy_test.cc LINK markerless_track)
 markerless_add_benchmark(track energy_benchmark SOURCES energy_benchmark.cc LINK markerless_track markerless_io)
 markerless_add_test(track tracker_test SOURCES tracker_test.cc LINK markerless_track)
 markerless_add_benchmark(track tracker_benchmark SOURCES tracker_benchmark.cc LINK markerless_track markerless_io)

@@ -110,8 +110,7 @@ std::optional<std::vector<Eigen::Vector3i>> HoleFillingFans(
   return fans;
 }
 
-void SilhouetteEnergy::PoseBody(const Eigen::Ref<const Eigen::VectorXd>& frame,
-                                EnergyScratch* scratch) const {
+void SilhouetteEnergy::CheckFrame(const Eigen::Ref<const Eigen::VectorXd>& frame) const {
   const int channels = model_->skeleton().NumChannels();
   if (frame.size() != channels)
     MARKERLESS_THROW(InvalidInputError, "energy: frame has {} values, the skeleton {} channels",
@@ -122,14 +121,23 @@ void SilhouetteEnergy::PoseBody(const Eigen::Ref<const Eigen::VectorXd>& frame,
     MARKERLESS_THROW(InvalidInputError, "energy: frame value {} is {} (not finite)", bad,
                      frame[bad]);
   }
+}
+
+void SilhouetteEnergy::PoseBody(const Eigen::Ref<const Eigen::VectorXd>& frame,
+                                EnergyScratch* scratch) const {
+  CheckFrame(frame);
   PoseSkin(*model_, frame, &scratch->skin);
 }
 
-void SilhouetteEnergy::RenderPosed(const ViewObservation& view, EnergyScratch* scratch) const {
+SilhouetteRenderer& SilhouetteEnergy::Renderer(EnergyScratch* scratch) const {
   const SilhouetteRenderOptions& current = scratch->renderer.options();
   if (current.closed_mesh != render_options_.closed_mesh || current.near_m != render_options_.near_m)
     scratch->renderer = SilhouetteRenderer(render_options_);  // once per scratch
-  scratch->renderer.Render(view.camera, scratch->skin.vertices, render_triangles(),
+  return scratch->renderer;
+}
+
+void SilhouetteEnergy::RenderPosed(const ViewObservation& view, EnergyScratch* scratch) const {
+  Renderer(scratch).Render(view.camera, scratch->skin.vertices, render_triangles(),
                            &scratch->rendered);
 }
 
@@ -207,9 +215,7 @@ void SilhouetteEnergy::CompareView(const ViewObservation& view, EnergyScratch* s
                                  : 0.0;
 }
 
-double SilhouetteEnergy::Evaluate(const FrameObservations& observations,
-                                  const Eigen::Ref<const Eigen::VectorXd>& frame,
-                                  EnergyScratch* scratch, EnergyTerms* terms) const {
+int SilhouetteEnergy::CheckUsableViews(const FrameObservations& observations) const {
   int usable = 0;
   for (const ViewObservation& view : observations.views) {
     if (!view.usable) continue;
@@ -219,17 +225,11 @@ double SilhouetteEnergy::Evaluate(const FrameObservations& observations,
   if (usable == 0)
     MARKERLESS_THROW(InvalidInputError, "energy: none of the {} views has an observed silhouette",
                      observations.views.size());
-  PoseBody(frame, scratch);
-  double silhouette_sum = 0, contour_sum = 0, unexplained_sum = 0;
-  for (const ViewObservation& view : observations.views) {
-    if (!view.usable) continue;
-    RenderPosed(view, scratch);
-    double silhouette = 0, contour = 0, unexplained = 0;
-    CompareView(view, scratch, &silhouette, &contour, terms ? &unexplained : nullptr);
-    silhouette_sum += silhouette;
-    contour_sum += contour;
-    unexplained_sum += unexplained;
-  }
+  return usable;
+}
+
+double SilhouetteEnergy::CombineTerms(int usable, double silhouette_sum, double contour_sum,
+                                      double unexplained_sum, EnergyTerms* terms) const {
   const double silhouette = silhouette_sum / usable;
   const double contour = contour_sum / usable;
   const double total = silhouette + options_.contour_weight * contour;
@@ -241,6 +241,15 @@ double SilhouetteEnergy::Evaluate(const FrameObservations& observations,
     terms->unexplained = unexplained_sum / usable;
   }
   return total;
+}
+
+double SilhouetteEnergy::Evaluate(const FrameObservations& observations,
+                                  const Eigen::Ref<const Eigen::VectorXd>& frame,
+                                  EnergyScratch* scratch, EnergyTerms* terms) const {
+  CheckUsableViews(observations);  // before the frame, as ever (EvaluateRendered checks again)
+  PoseBody(frame, scratch);
+  return EvaluateRendered(observations, scratch, terms,
+                          [&](int v, EnergyScratch* s) { RenderPosed(observations.views[v], s); });
 }
 
 void SilhouetteEnergy::RenderView(const ViewObservation& view,

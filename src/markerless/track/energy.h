@@ -86,6 +86,35 @@ class SilhouetteEnergy {
                   const Eigen::Ref<const Eigen::VectorXd>& frame, EnergyScratch* scratch,
                   EnergyTerms* terms = nullptr) const;
 
+  // E from masks the caller renders: render(v, scratch) fills scratch->rendered with the model
+  // mask of observations.views[v], for each usable view v in order; the terms are summed exactly
+  // as Evaluate sums them (Evaluate = PoseBody + this with RenderPosed), so that a caller that
+  // renders the same masks another way (track/incremental_energy.h) gets the same bits.
+  template <typename RenderFn>
+  double EvaluateRendered(const FrameObservations& observations, EnergyScratch* scratch,
+                          EnergyTerms* terms, RenderFn&& render) const {
+    const int usable = CheckUsableViews(observations);
+    double silhouette_sum = 0, contour_sum = 0, unexplained_sum = 0;
+    for (int v = 0; v < static_cast<int>(observations.views.size()); ++v) {
+      const ViewObservation& view = observations.views[v];
+      if (!view.usable) continue;
+      render(v, scratch);
+      double silhouette = 0, contour = 0, unexplained = 0;
+      CompareView(view, scratch, &silhouette, &contour, terms ? &unexplained : nullptr);
+      silhouette_sum += silhouette;
+      contour_sum += contour;
+      unexplained_sum += unexplained;
+    }
+    return CombineTerms(usable, silhouette_sum, contour_sum, unexplained_sum, terms);
+  }
+  // The number of usable views; InvalidInputError when there is none or a usable view's buffers
+  // do not match its camera.
+  int CheckUsableViews(const FrameObservations& observations) const;
+  // InvalidInputError unless frame has the skeleton's channels, all finite.
+  void CheckFrame(const Eigen::Ref<const Eigen::VectorXd>& frame) const;
+  // scratch->renderer with render_options() (replaced when it was made with others).
+  SilhouetteRenderer& Renderer(EnergyScratch* scratch) const;
+
   // Renders the posed body into one view's tracking-resolution mask (for overlays/debug).
   void RenderView(const ViewObservation& view, const Eigen::Ref<const Eigen::VectorXd>& frame,
                   EnergyScratch* scratch, BitMask* out) const;
@@ -102,6 +131,10 @@ class SilhouetteEnergy {
                    double* contour, double* unexplained = nullptr) const;
 
  private:
+  // E and the terms from the per-view sums over `usable` views.
+  double CombineTerms(int usable, double silhouette_sum, double contour_sum, double unexplained_sum,
+                      EnergyTerms* terms) const;
+
   const SkinningModel* model_;
   EnergyOptions options_;
   SilhouetteRenderOptions render_options_;

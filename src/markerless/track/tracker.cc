@@ -18,6 +18,7 @@
 #include "markerless/body/skinning.h"
 #include "markerless/geometry/rotation.h"
 #include "markerless/track/annealing.h"
+#include "markerless/track/incremental_energy.h"
 #include "markerless/track/start_poses.h"
 #include "markerless/util/error.h"
 #include "markerless/util/parallel.h"
@@ -85,6 +86,7 @@ struct ThreadScratch {
   Eigen::VectorXd frame;
   SilhouetteRenderer part_renderer;  // one body part's triangles (no culling)
   BitMask part_mask;
+  IncrementalScratch incremental;  // the incremental layers' (AnnealingOptions::incremental)
 };
 
 }  // namespace tracker_internal
@@ -255,17 +257,20 @@ Eigen::VectorXd DefaultInitialStddev(const DofLayout& layout, const InitialStdde
 }
 
 struct AnnealedParticleFilter::Impl {
-  Impl(const BodyModel& body, const AnnealingOptions& annealing, const EnergyOptions& energy_options)
+  Impl(const BodyModel& body, const AnnealingOptions& annealing,
+       const EnergyOptions& energy_options)
       : layout(body.layout),
         options(annealing),
         model(body),
         energy(model, energy_options),
         pool(annealing.threads),
-        scratch(pool, [this] {
-          ThreadScratch s{EnergyScratch(model), Eigen::VectorXd(model.skeleton().NumChannels()),
-                          SilhouetteRenderer(), BitMask()};
-          return s;
-        }),
+        scratch(pool,
+                [this] {
+                  ThreadScratch s{EnergyScratch(model),
+                                  Eigen::VectorXd(model.skeleton().NumChannels()),
+                                  SilhouetteRenderer(), BitMask(), IncrementalScratch()};
+                  return s;
+                }),
         serial_scratch(model) {}
 
   // Perturbs particle i of a layer from parent row `parent` (in `source`); see Track.
@@ -292,6 +297,11 @@ struct AnnealedParticleFilter::Impl {
   // Energies of the first `rows` rows of `set` (parallel, per-thread scratch).
   void EvaluateRows(const FrameObservations& obs, const ParticleMatrix& set, int rows,
                     std::vector<double>* out);
+  // Energies of annealing layer m's particles (`current`, resampled from `parent` by `indices`),
+  // the same values as EvaluateRows: incremental (IncrementalEnergy) when the layer is, storing
+  // the class masks into layer_masks[1] when the next layer is; then the stores swap.
+  // Returns how many particles were evaluated incrementally.
+  int EvaluateLayer(const FrameObservations& obs, int m, std::vector<double>* out);
   struct SearchResult {
     Eigen::VectorXd state;
     double energy = kInfinite;
@@ -363,6 +373,14 @@ struct AnnealedParticleFilter::Impl {
   // The schedule, per layer m: which DOFs it perturbs, and the stddev factor of its step.
   std::vector<std::vector<char>> layer_moves;
   std::vector<double> layer_scale;
+  // Incremental layers (AnnealingOptions::incremental): per layer, its move set in `incremental`
+  // (-1: every triangle is rendered); the class masks of the previous layer ([0]) and of the
+  // layer being evaluated ([1]).
+  std::unique_ptr<IncrementalEnergy> incremental;
+  std::vector<int> layer_set;
+  std::array<LayerMasks, 2> layer_masks;
+  std::int64_t layer_serial = 0;        // EvaluateLayer calls so far
+  std::vector<char> incremental_flags;  // per particle of the layer: evaluated incrementally
   Eigen::VectorXd frame_stddev;  // first-layer stddev of the frame being tracked (adaptive)
   Eigen::VectorXd stddev_cap;    // its per-DOF cap
   BodyPartition partition;
@@ -476,7 +494,7 @@ void AnnealedParticleFilter::Impl::Anneal(const FrameObservations& obs, int fram
     estimate->sample_seconds += timer.ElapsedSeconds();
 
     timer.Restart();
-    EvaluateRows(obs, current, n, &energies);
+    estimate->incremental_evaluations += EvaluateLayer(obs, m, &energies);
     estimate->energy_seconds += timer.ElapsedSeconds();
 
     timer.Restart();
@@ -664,6 +682,55 @@ void AnnealedParticleFilter::Impl::EvaluateRows(const FrameObservations& obs,
       if (torso_weight > 0) (*out)[i] = full_weight * (*out)[i] + torso_weight * TorsoOff(obs, &local);
     }
   });
+}
+
+int AnnealedParticleFilter::Impl::EvaluateLayer(const FrameObservations& obs, int m,
+                                                std::vector<double>* out) {
+  ++layer_serial;  // the masks stored by the layer just before carry layer_serial - 1
+  // Incremental evaluation needs E alone (the search's torso term renders the full skin).
+  const bool usable = incremental && torso_weight == 0;
+  const int set = usable && m > 0 ? layer_set[m] : -1;
+  const bool store = usable && m + 1 < options.layers && layer_set[m + 1] >= 0;
+  if (set < 0 && !store) {
+    EvaluateRows(obs, current, options.particles, out);
+    return 0;
+  }
+  const int n = options.particles;
+  const std::vector<char>& moves = layer_moves[m];
+  const LayerMasks& parents = layer_masks[0];
+  LayerMasks* stored = store ? &layer_masks[1] : nullptr;
+  if (store) {
+    stored->Reset(n, static_cast<int>(obs.views.size()), incremental->NumClasses());
+    stored->tag = layer_serial;
+  }
+  std::vector<char>& moved = incremental_flags;
+  moved.assign(n, 0);
+  pool.ForRange(n, 2, [&](int begin, int end) {
+    ThreadScratch& local = scratch.Local();
+    for (int i = begin; i < end; ++i) {
+      layout.FrameFromState(current.row(i).transpose(), &local.frame);
+      EnergyTerms terms;  // unexplained stays 0 unless asked for
+      EnergyTerms* wanted = unexplained_weight > 0 ? &terms : nullptr;
+      // The parent's masks hold for every DOF the layer does not move only if those are the
+      // parent's exactly (SampleParticle copies them; checked, not assumed).
+      bool from_parent = set >= 0 && parents.tag == layer_serial - 1;
+      for (int d = 0; from_parent && d < layout.Size(); ++d)
+        from_parent = moves[d] || current(i, d) == parent(indices[i], d);
+      double e;
+      moved[i] = from_parent;
+      if (from_parent) {
+        e = incremental->EvaluateMoved(obs, local.frame, set, parents, indices[i],
+                                       &local.incremental, stored, i, wanted);
+      } else if (store) {
+        e = incremental->EvaluateStoring(obs, local.frame, &local.incremental, stored, i, wanted);
+      } else {
+        e = energy.Evaluate(obs, local.frame, &local.energy, wanted);
+      }
+      (*out)[i] = e + unexplained_weight * terms.unexplained + Prior(current.row(i));
+    }
+  });
+  if (store) std::swap(layer_masks[0], layer_masks[1]);
+  return static_cast<int>(std::count(moved.begin(), moved.end(), 1));
 }
 
 AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::Search(
@@ -985,6 +1052,35 @@ AnnealedParticleFilter::AnnealedParticleFilter(const BodyModel& body,
     }
     s.layer_moves.push_back(std::move(moves));
     s.layer_scale.push_back(scale);
+  }
+  // Incremental layers: the layers after the first that move no root joint, each by its set of
+  // moving joints; worth it while a set re-renders at most kMaxIncrementalShare of the triangles.
+  constexpr double kMaxIncrementalShare = 0.7;
+  s.layer_set.assign(m_total, -1);
+  if (s.options.incremental) {
+    std::vector<std::vector<char>> sets;
+    std::vector<int> set_of_layer(m_total, -1);
+    for (int m = 1; m < m_total; ++m) {
+      std::vector<char> joints(skeleton.NumJoints(), 0);
+      bool root = false;
+      for (int d = 0; d < dofs; ++d) {
+        if (!s.layer_moves[m][d]) continue;
+        const int j = s.layout.dofs[d].joint;
+        joints[j] = 1;
+        root = root || skeleton.joint(j).parent < 0;
+      }
+      if (root) continue;
+      const auto found = std::find(sets.begin(), sets.end(), joints);
+      set_of_layer[m] = static_cast<int>(found - sets.begin());
+      if (found == sets.end()) sets.push_back(std::move(joints));
+    }
+    if (!sets.empty() && sets.size() <= 32) {
+      s.incremental = std::make_unique<IncrementalEnergy>(s.energy, sets);
+      for (int m = 0; m < m_total; ++m)
+        if (set_of_layer[m] >= 0 &&
+            s.incremental->MovedTriangleShare(set_of_layer[m]) <= kMaxIncrementalShare)
+          s.layer_set[m] = set_of_layer[m];
+    }
   }
   s.diagnoser = std::make_unique<PartDiagnoser>(s.model, s.partition, s.energy.render_triangles(),
                                                 s.options.recovery.diagnostics);

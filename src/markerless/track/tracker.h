@@ -169,6 +169,11 @@ struct AnnealingOptions {
   bool limb_layers = true;
   double limb_stddev_scale = 1.0;  // > 0, finite
   int torso_layers = 0;            // 0, or 1..M-1
+  // Layers that move no root joint (the limb layers) re-render only the triangles their joints
+  // can move and keep the parent particle's masks for the rest (track/incremental_energy.h):
+  // the same energies bit for bit, so the same result, for less rendering. false: every layer
+  // renders the whole body (for comparison).
+  bool incremental = true;
   RefineOptions refine;              // local refinement of the estimate
   RecoveryOptions recovery;          // failure detection and recovery
   std::uint64_t seed = 1;          // every random draw derives from it
@@ -211,6 +216,8 @@ struct FrameEstimate {
   int evaluations = 0;          // likelihood evaluations spent on this frame (N M + 1, plus
                                 // refine_evaluations and recovery_evaluations)
   int refine_evaluations = 0;   // of `evaluations`, those spent by the refinement
+  int incremental_evaluations = 0;  // of `evaluations`, those that re-rendered only a limb
+                                    // (AnnealingOptions::incremental)
   double seconds = 0;           // wall time of the frame
   // Wall-time split of the frame [s] (sums to about `seconds`).
   double sample_seconds = 0;     // temporal model + perturbation (parallel)

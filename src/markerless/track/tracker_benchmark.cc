@@ -16,6 +16,7 @@
 #include <ctime>
 #include <memory>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "markerless/body/body_builders.h"
@@ -126,7 +127,8 @@ void EnergySplit(const AnnealedParticleFilter& filter, const Sequence& sequence,
   state.counters["energy_compare_share"] = compare / total;
 }
 
-void RunTracker(benchmark::State& state, std::shared_ptr<Sequence> sequence, bool hierarchical) {
+void RunTracker(benchmark::State& state, std::shared_ptr<Sequence> sequence, bool hierarchical,
+                bool incremental) {
   const BodyModel& body = *sequence->body;
   AnnealingOptions options;
   options.particles = 200;
@@ -134,6 +136,7 @@ void RunTracker(benchmark::State& state, std::shared_ptr<Sequence> sequence, boo
   options.threads = 2;
   options.seed = 1;
   options.hierarchical = hierarchical;
+  options.incremental = incremental;
   AnnealedParticleFilter filter(body, options);
   const EvalJointSet eval = MakeEvalJointSet(body.skeleton);
   filter.Initialise(FitStateToFrame(body.skeleton, body.layout, eval, sequence->motion.Frame(0)));
@@ -172,10 +175,13 @@ void RunTracker(benchmark::State& state, std::shared_ptr<Sequence> sequence, boo
 
 void Register(const std::string& name, std::shared_ptr<const BodyModel> body) {
   const std::shared_ptr<Sequence> sequence = MakeSequence(body);
-  for (const bool hierarchical : {false, true})
-    benchmark::RegisterBenchmark(
-        ("Track/" + name + (hierarchical ? "/hierarchical" : "/flat")).c_str(), RunTracker,
-        sequence, hierarchical)
+  // hierarchical: the default (incremental limb layers); hierarchical_full: every layer renders
+  // the whole body (the same result, for comparison); flat: the paper's schedule.
+  for (const auto& [schedule, hierarchical, incremental] :
+       {std::tuple{"flat", false, true}, std::tuple{"hierarchical", true, true},
+        std::tuple{"hierarchical_full", true, false}})
+    benchmark::RegisterBenchmark(("Track/" + name + "/" + schedule).c_str(), RunTracker, sequence,
+                                 hierarchical, incremental)
         ->Iterations(kFrames)
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();

@@ -296,25 +296,37 @@ TEST(AnnealedParticleFilter, SameResultsForOneAndTwoThreads) {
     options.limb_layers = variant == 2;
     options.refine.rounds = variant == 2 ? 2 : 0;
     options.torso_layers = variant == 2 ? 2 : 0;
+    // 1 and 2 threads; and 1 thread rendering every layer's whole body (the incremental limb
+    // layers are exact, so the results are the same bytes).
     std::vector<SequenceResult> results;
-    for (const int threads : {1, 2}) {
-      options.threads = threads;
+    for (const int run : {0, 1, 2}) {
+      options.threads = run == 1 ? 2 : 1;
+      options.incremental = run != 2;
       results.push_back(TrackSequence(motion, options, 4));
     }
-    for (std::size_t f = 0; f < results[0].estimates.size(); ++f) {
-      const FrameEstimate& a = results[0].estimates[f];
-      const FrameEstimate& b = results[1].estimates[f];
-      ASSERT_EQ(a.state.size(), b.state.size());
-      EXPECT_EQ(std::memcmp(a.state.data(), b.state.data(), a.state.size() * sizeof(double)), 0);
-      EXPECT_EQ(std::memcmp(a.best_state.data(), b.best_state.data(),
-                            a.best_state.size() * sizeof(double)),
-                0);
-      EXPECT_EQ(a.energy, b.energy);
-      for (std::size_t m = 0; m < a.layers.size(); ++m) {
-        EXPECT_EQ(a.layers[m].lambda, b.layers[m].lambda);
-        EXPECT_EQ(a.layers[m].mean_energy, b.layers[m].mean_energy);
+    options.incremental = true;
+    options.threads = 1;
+    int incremental_evaluations = 0;
+    for (const FrameEstimate& e : results[0].estimates)
+      incremental_evaluations += e.incremental_evaluations;
+    if (variant == 2) EXPECT_GT(incremental_evaluations, 0);  // the limb layers were incremental
+    if (variant == 0) EXPECT_EQ(incremental_evaluations, 0);  // every flat layer moves the root
+    for (const FrameEstimate& e : results[2].estimates) EXPECT_EQ(e.incremental_evaluations, 0);
+    for (std::size_t f = 0; f < results[0].estimates.size(); ++f)
+      for (const int other : {1, 2}) {
+        const FrameEstimate& a = results[0].estimates[f];
+        const FrameEstimate& b = results[other].estimates[f];
+        ASSERT_EQ(a.state.size(), b.state.size());
+        EXPECT_EQ(std::memcmp(a.state.data(), b.state.data(), a.state.size() * sizeof(double)), 0);
+        EXPECT_EQ(std::memcmp(a.best_state.data(), b.best_state.data(),
+                              a.best_state.size() * sizeof(double)),
+                  0);
+        EXPECT_EQ(a.energy, b.energy);
+        for (std::size_t m = 0; m < a.layers.size(); ++m) {
+          EXPECT_EQ(a.layers[m].lambda, b.layers[m].lambda);
+          EXPECT_EQ(a.layers[m].mean_energy, b.layers[m].mean_energy);
+        }
       }
-    }
     // A different seed gives a different (but still valid) result.
     options.seed = 8;
     const SequenceResult other = TrackSequence(motion, options, 4);
