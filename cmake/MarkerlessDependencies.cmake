@@ -12,6 +12,9 @@ find_package(CLI11 REQUIRED)
 find_package(assimp REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Threads REQUIRED)
+# yaml-cpp (libyaml-cpp-dev): io/calibration_io.cc reads OpenCV FileStorage text with it (its
+# target has no namespace: markerless_install_package names it in the package by hand).
+find_package(yaml-cpp REQUIRED)
 # toml++ (libtomlplusplus-dev) is used header-only by io/toml_reader.cc alone, so only its
 # include folder is needed (nothing of it reaches the installed package's interface).
 find_path(TOMLPLUSPLUS_INCLUDE_DIR toml++/toml.h REQUIRED)

@@ -12,7 +12,7 @@ packages=(
   libeigen3-dev libassimp-dev libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev
   libopencv-calib3d-dev libopencv-video-dev
-  libtomlplusplus-dev libtbb-dev libgtest-dev libgmock-dev libbenchmark-dev
+  libtomlplusplus-dev libyaml-cpp-dev libtbb-dev libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox
 )
 if [ "${1:-}" = "--tests" ]; then

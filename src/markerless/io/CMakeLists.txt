@@ -20,7 +20,7 @@ markerless_add_library(io
     capture.cc
     tracking_result.cc
   PUBLIC_LINK markerless_body markerless_camera markerless_image nlohmann_json::nlohmann_json
-  PRIVATE_LINK assimp::assimp opencv::core)
+  PRIVATE_LINK assimp::assimp opencv::core yaml-cpp)
 target_include_directories(markerless_io PRIVATE "${TOMLPLUSPLUS_INCLUDE_DIR}")
 # toml++'s configuration macros (TOML_HEADER_ONLY, ...) stay in their own translation unit.
 set_source_files_properties(toml_reader.cc PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

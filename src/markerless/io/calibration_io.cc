@@ -5,13 +5,16 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <map>
 #include <ostream>
+#include <regex>
 #include <set>
 #include <span>
 #include <sstream>
 
 #include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
 #include <Eigen/SVD>
 #include <opencv2/core.hpp>
 
@@ -27,7 +30,7 @@ namespace {
 
 constexpr int kMaxImageSize = 1 << 20;  // pixels per side
 constexpr int kMaxMatrixSide = 64;      // no calibration matrix is larger
-constexpr int kMaxNesting = 64;         // bracket depth accepted before OpenCV's parser
+constexpr int kMaxNesting = 64;         // nesting depth accepted in FileStorage text
 
 // ---------------------------------------------------------------------------------------------
 // Error context: "path:line: camera 'name': key 'key': message".
@@ -159,62 +162,25 @@ Eigen::Vector3d RotationVector(const Eigen::Matrix3d& rotation) { return LogRota
 // ---------------------------------------------------------------------------------------------
 // OpenCV FileStorage helpers.
 
-// Checks on FileStorage text before OpenCV 4.6 parses it (both found by fuzzing):
-//  - its parsers recurse once per nesting level and overflow the stack on deeply nested input:
-//    bracket nesting beyond kMaxNesting is refused;
-//  - its YAML parser loops forever on some lines dedented to a column that no enclosing block
-//    started at (e.g. "    a: 1\n  b  -\n\n"), which YAML does not allow anyway: in YAML text
-//    (not JSON or XML: the first non-blank character is not '{' or '<'), a line outside brackets
-//    that is less indented than the line before must start at the column of an enclosing line
-//    (the stack of columns of the lines above it that were each more indented than the one
-//    before; a document marker "---" starts it afresh);
-//  - it loops forever too on a line of four dashes and text ("----ab", then lines without a
-//    colon): a line starting "---" must be a document marker ("---" alone or before a blank).
-// Quoted scalars are skipped ("..." with backslash escapes, '...' with '' escapes, where a
-// quote starts a scalar: after a delimiter or at the start of a value), as are # comments and
-// whole directive lines (%YAML, brackets in them included); a line indented with a tab is not
-// checked.
+// Bracket nesting beyond kMaxNesting is refused before the text is parsed (OpenCV's parsers, and
+// recursive readers generally, overflow the stack on deeply nested input; found by fuzzing).
+// Quoted scalars ("..." with backslash escapes, '...' with '' escapes, where a quote starts a
+// scalar: after a delimiter or at the start of a value), # comments and, in YAML (the first
+// non-blank character is not '{'), directive lines (%YAML) are skipped.
 void CheckFileStorageText(std::string_view text, const std::string& path) {
   const std::size_t first = text.find_first_not_of(" \t\r\n");
-  const bool yaml = first != std::string_view::npos && text[first] != '{' && text[first] != '<';
-  std::vector<std::size_t> columns;  // enclosing block columns, innermost last
+  const bool yaml = first != std::string_view::npos && text[first] != '{';
   int depth = 0;
-  std::size_t line = 1, line_start = 0;
-  bool tab_indent = false;
+  std::size_t line = 1;
   char previous = '\n';  // previous non-blank character outside quotes
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if (c == '\n') {
       ++line;
-      line_start = i + 1;
-      tab_indent = false;
       previous = '\n';
       continue;
     }
-    if (c == ' ' || c == '\t' || c == '\r') {
-      if (c == '\t' && previous == '\n') tab_indent = true;
-      continue;
-    }
-    if (yaml && previous == '\n' && depth == 0 && !tab_indent && c != '#' && c != '%') {
-      const std::size_t column = i - line_start;
-      if (column == 0 && text.substr(i, 3) == "---") {
-        const char next = i + 3 < text.size() ? text[i + 3] : '\n';
-        if (next != ' ' && next != '\t' && next != '\r' && next != '\n')
-          throw ParseError(path, line,
-                           "a line starting with '---' must be a document marker ('---' alone "
-                           "or followed by a blank)");
-        columns.clear();
-      } else if (columns.empty() || column > columns.back()) {
-        columns.push_back(column);
-      } else {
-        while (!columns.empty() && columns.back() > column) columns.pop_back();
-        if (columns.empty() || columns.back() != column)
-          throw ParseError(path, line,
-                           fmt::format("bad indentation: the line starts at column {}, where no "
-                                       "enclosing block starts",
-                                       column + 1));
-      }
-    }
+    if (c == ' ' || c == '\t' || c == '\r') continue;
     const bool starts_value = std::string_view("\n:[{,-").find(previous) != std::string_view::npos;
     if ((c == '"' || c == '\'') && starts_value) {
       for (++i; i < text.size(); ++i) {
@@ -232,11 +198,9 @@ void CheckFileStorageText(std::string_view text, const std::string& path) {
       previous = c;
       continue;
     }
-    // A comment, or a directive line (%YAML:1.0): skipped whole, so that a bracket in it opens
-    // nothing (fuzzing: "%YAML:1.[" hid the bad indentation below it from this check).
     if ((c == '#' &&
          (previous == '\n' || (i > 0 && (text[i - 1] == ' ' || text[i - 1] == '\t')))) ||
-        (c == '%' && previous == '\n')) {
+        (yaml && c == '%' && previous == '\n')) {
       while (i + 1 < text.size() && text[i + 1] != '\n') ++i;
       continue;
     }
@@ -250,54 +214,171 @@ void CheckFileStorageText(std::string_view text, const std::string& path) {
   }
 }
 
-// Opens FileStorage text from memory; ParseError with the parser's message (and line when the
-// parser gives one: OpenCV puts "(line): message" in cv::Exception::func).
-cv::FileStorage OpenFileStorage(const std::string& text, const std::string& path) {
-  CheckFileStorageText(text, path);
-  try {
-    cv::FileStorage storage(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
-    if (!storage.isOpened()) throw ParseError(path, 0, "not an OpenCV FileStorage file");
-    return storage;
-  } catch (const cv::Exception& error) {
-    std::string message = error.func.empty() ? error.err : error.func;
-    std::size_t line = 0;
-    if (message.size() > 2 && message[0] == '(') {
-      const std::size_t close = message.find("): ");
-      if (close != std::string::npos) {
-        line = std::strtoul(message.c_str() + 1, nullptr, 10);
-        message = message.substr(close + 3);
+// ---------------------------------------------------------------------------------------------
+// OpenCV FileStorage text (YAML and JSON), read with yaml-cpp.
+//
+// OpenCV 4.6's own FileStorage parsers loop forever on many malformed YAML inputs (fuzzing found
+// six: lines dedented to no enclosing block, "----ab", "--- - m", a tag at the start of a line,
+// brackets in the %YAML line, unbalanced flow brackets), and recurse once per nesting level.
+// So the calibration readers take their tree from yaml-cpp 0.7 (Debian's libyaml-cpp-dev,
+// fuzzed upstream, with a recursion-depth guard), which reads JSON too (YAML 1.2 is a superset
+// of JSON); OpenCV FileStorage still writes the files. OpenCV's header "%YAML:1.0" (not YAML
+// syntax) is blanked before parsing, its tags (!!opencv-matrix) are ignored. A plain scalar is
+// an integer ([-+]digits), a real (decimal or exponent form, or .inf/.nan) or else a string; a
+// quoted scalar is a string; "~", "null" and empty values are none.
+
+// A node of the tree, with the StorageNode accessors the readers use.
+class StorageNode {
+ public:
+  enum class Type { kNone, kInt, kReal, kString, kSeq, kMap };
+
+  bool isNone() const { return type_ == Type::kNone; }
+  bool empty() const { return type_ == Type::kNone; }
+  bool isInt() const { return type_ == Type::kInt; }
+  bool isReal() const { return type_ == Type::kReal; }
+  bool isString() const { return type_ == Type::kString; }
+  bool isSeq() const { return type_ == Type::kSeq; }
+  bool isMap() const { return type_ == Type::kMap; }
+  double real() const { return number_; }
+  explicit operator int() const {
+    return static_cast<int>(std::clamp(number_, -2147483648.0, 2147483647.0));
+  }
+  const std::string& string() const { return text_; }
+  std::size_t size() const { return items_.size(); }
+  // Map value of `key` (the first, if repeated), or a none node.
+  const StorageNode& operator[](const std::string& key) const {
+    if (type_ == Type::kMap)
+      for (std::size_t i = 0; i < keys_.size(); ++i)
+        if (keys_[i] == key) return items_[i];
+    return None();
+  }
+  const StorageNode& operator[](int index) const {
+    return index >= 0 && index < static_cast<int>(items_.size()) ? items_[index] : None();
+  }
+  // Sequence items, or map values in file order.
+  std::vector<StorageNode>::const_iterator begin() const { return items_.begin(); }
+  std::vector<StorageNode>::const_iterator end() const { return items_.end(); }
+
+  // The tree of a FileStorage text; ParseError naming the line for text yaml-cpp cannot read.
+  static StorageNode Parse(std::string text, const std::string& path);
+
+ private:
+  static const StorageNode& None() {
+    static const StorageNode none;
+    return none;
+  }
+  static StorageNode FromYaml(const YAML::Node& yaml, int depth, std::size_t* count,
+                              const std::string& path);
+
+  Type type_ = Type::kNone;
+  double number_ = 0;
+  std::string text_;
+  std::vector<std::string> keys_;
+  std::vector<StorageNode> items_;
+};
+
+StorageNode StorageNode::FromYaml(const YAML::Node& yaml, int depth, std::size_t* count,
+                                  const std::string& path) {
+  // Aliases share nodes, so a small text can name an exponential tree: the node count is capped.
+  constexpr std::size_t kMaxNodes = 1'000'000;
+  if (++*count > kMaxNodes)
+    throw ParseError(path, 0, fmt::format("more than {} values (aliases?)", kMaxNodes));
+  if (depth > kMaxNesting)
+    throw ParseError(path, yaml.Mark().line + 1,
+                     fmt::format("nested more than {} levels deep", kMaxNesting));
+  StorageNode node;
+  switch (yaml.Type()) {
+    case YAML::NodeType::Undefined:
+    case YAML::NodeType::Null:
+      break;
+    case YAML::NodeType::Scalar: {
+      const std::string& text = yaml.Scalar();
+      node.text_ = text;
+      node.type_ = Type::kString;
+      if (yaml.Tag() == "!") break;  // quoted
+      static const std::regex integer(R"([-+]?[0-9]+)");
+      static const std::regex real(R"([-+]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][-+]?[0-9]+)?)");
+      static const std::regex special(R"([-+]?\.(inf|Inf|INF)|\.(nan|NaN|NAN))");
+      if (std::regex_match(text, integer)) {
+        node.type_ = Type::kInt;
+        node.number_ = std::strtod(text.c_str(), nullptr);
+      } else if (std::regex_match(text, real)) {
+        node.type_ = Type::kReal;
+        node.number_ = std::strtod(text.c_str(), nullptr);
+      } else if (std::regex_match(text, special)) {
+        node.type_ = Type::kReal;
+        node.number_ =
+            text.find_first_of("nN") != std::string::npos
+                ? std::numeric_limits<double>::quiet_NaN()
+                : (text[0] == '-' ? -1.0 : 1.0) * std::numeric_limits<double>::infinity();
       }
+      break;
     }
+    case YAML::NodeType::Sequence:
+      node.type_ = Type::kSeq;
+      for (const YAML::Node& item : yaml)
+        node.items_.push_back(FromYaml(item, depth + 1, count, path));
+      break;
+    case YAML::NodeType::Map:
+      node.type_ = Type::kMap;
+      for (const auto& entry : yaml) {
+        if (!entry.first.IsScalar())
+          throw ParseError(path, entry.first.Mark().line + 1, "a map key that is not text");
+        node.keys_.push_back(entry.first.Scalar());
+        node.items_.push_back(FromYaml(entry.second, depth + 1, count, path));
+      }
+      break;
+  }
+  return node;
+}
+
+StorageNode StorageNode::Parse(std::string text, const std::string& path) {
+  CheckFileStorageText(text, path);
+  // OpenCV's header line "%YAML:1.0" (or "%YAML:1.") is not a YAML directive: blanked.
+  if (text.rfind("%YAML:", 0) == 0) {
+    const std::size_t end = std::min(text.find('\n'), text.size());
+    std::fill(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(end), ' ');
+  }
+  try {
+    const YAML::Node root = YAML::Load(text);
+    std::size_t count = 0;
+    StorageNode node = FromYaml(root, 0, &count, path);
+    if (!node.isMap())
+      throw ParseError(path, 0, "not an OpenCV FileStorage file (no top-level map)");
+    return node;
+  } catch (const YAML::Exception& error) {
+    std::string message = error.msg;
     if (message.size() > 200) message = message.substr(0, 200) + "...";
-    throw ParseError(path, line, "malformed OpenCV FileStorage file: " + message);
-  } catch (const ParseError&) {
-    throw;
-  } catch (const std::exception& error) {
-    throw ParseError(path, 0, fmt::format("malformed OpenCV FileStorage file ({})", error.what()));
+    throw ParseError(path, error.mark.is_null() ? 0 : error.mark.line + 1,
+                     "malformed OpenCV FileStorage file: " + message);
   }
 }
 
-bool IsNumber(const cv::FileNode& node) { return node.isInt() || node.isReal(); }
+StorageNode OpenFileStorage(const std::string& text, const std::string& path) {
+  return StorageNode::Parse(text, path);
+}
 
-bool Has(const cv::FileNode& map, std::string_view key) {
+bool IsNumber(const StorageNode& node) { return node.isInt() || node.isReal(); }
+
+bool Has(const StorageNode& map, std::string_view key) {
   if (!map.isMap()) return false;
-  const cv::FileNode node = map[std::string(key)];
+  const StorageNode& node = map[std::string(key)];
   return !node.empty() && !node.isNone();
 }
 
-double NodeNumber(const cv::FileNode& node, const Context& context, std::string_view key) {
+double NodeNumber(const StorageNode& node, const Context& context, std::string_view key) {
   if (!IsNumber(node)) context.Fail(key, "expected a number");
   return node.real();
 }
 
-cv::FileNode Required(const cv::FileNode& map, std::string_view key, const Context& context) {
+const StorageNode& Required(const StorageNode& map, std::string_view key, const Context& context) {
   if (!map.isMap()) context.Fail(key, "missing (the enclosing node is not a map)");
-  const cv::FileNode node = map[std::string(key)];
+  const StorageNode& node = map[std::string(key)];
   if (node.empty() || node.isNone()) context.Fail(key, "missing");
   return node;
 }
 
-std::string NodeString(const cv::FileNode& node, const Context& context, std::string_view key) {
+std::string NodeString(const StorageNode& node, const Context& context, std::string_view key) {
   if (node.isString()) return node.string();
   // EasyMocap camera names may be written as bare numbers ("names: [1, 2]").
   if (node.isInt()) return std::to_string(static_cast<int>(node));
@@ -312,16 +393,16 @@ struct Matrix {
 
 // A matrix node: an opencv-matrix map (rows, cols, data), a flat sequence of numbers (a column
 // vector) or a sequence of equal-length number sequences (rows), or a single number.
-Matrix NodeMatrix(const cv::FileNode& node, const Context& context, std::string_view key) {
+Matrix NodeMatrix(const StorageNode& node, const Context& context, std::string_view key) {
   Matrix matrix;
-  auto number = [&](const cv::FileNode& element) {
+  auto number = [&](const StorageNode& element) {
     if (!IsNumber(element)) context.Fail(key, "matrix elements must be numbers");
     matrix.values.push_back(element.real());
   };
   if (node.isMap()) {
     if (!Has(node, "rows") || !Has(node, "cols") || !Has(node, "data"))
       context.Fail(key, "expected an opencv-matrix with rows, cols and data");
-    const cv::FileNode rows = node["rows"], cols = node["cols"], data = node["data"];
+    const StorageNode &rows = node["rows"], &cols = node["cols"], &data = node["data"];
     if (!rows.isInt() || !cols.isInt() || !data.isSeq())
       context.Fail(key, "expected an opencv-matrix with integer rows, cols and a data sequence");
     matrix.rows = static_cast<int>(rows);
@@ -330,7 +411,7 @@ Matrix NodeMatrix(const cv::FileNode& node, const Context& context, std::string_
         matrix.cols > kMaxMatrixSide) {
       context.Fail(key, fmt::format("bad matrix size {}x{}", matrix.rows, matrix.cols));
     }
-    const cv::FileNode dt = Has(node, "dt") ? node["dt"] : cv::FileNode();
+    const StorageNode& dt = node["dt"];
     if (!dt.empty() && dt.isString()) {
       const std::string type = dt.string();
       if (type.size() != 1 || std::string_view("ucwsifdh").find(type[0]) == std::string_view::npos)
@@ -340,7 +421,7 @@ Matrix NodeMatrix(const cv::FileNode& node, const Context& context, std::string_
       context.Fail(key, fmt::format("a {}x{} matrix needs {} values, data has {}", matrix.rows,
                                     matrix.cols, matrix.rows * matrix.cols, data.size()));
     }
-    for (const cv::FileNode& element : data) number(element);
+    for (const StorageNode& element : data) number(element);
   } else if (node.isSeq()) {
     if (node.size() < 1 || node.size() > static_cast<std::size_t>(kMaxMatrixSide))
       context.Fail(key, fmt::format("bad sequence length {}", node.size()));
@@ -348,14 +429,14 @@ Matrix NodeMatrix(const cv::FileNode& node, const Context& context, std::string_
     if (node[0].isSeq()) {
       matrix.cols = static_cast<int>(node[0].size());
       if (matrix.cols < 1 || matrix.cols > kMaxMatrixSide) context.Fail(key, "bad row length");
-      for (const cv::FileNode& row : node) {
+      for (const StorageNode& row : node) {
         if (!row.isSeq() || static_cast<int>(row.size()) != matrix.cols)
           context.Fail(key, fmt::format("rows must be sequences of {} numbers", matrix.cols));
-        for (const cv::FileNode& element : row) number(element);
+        for (const StorageNode& element : row) number(element);
       }
     } else {
       matrix.cols = 1;
-      for (const cv::FileNode& element : node) number(element);
+      for (const StorageNode& element : node) number(element);
     }
   } else if (IsNumber(node)) {
     matrix.rows = matrix.cols = 1;
@@ -422,8 +503,7 @@ std::string ReleaseToString(cv::FileStorage* storage) {
 Rig ReadOpenCv(const std::filesystem::path& file) {
   const std::string path = file.string();
   const Context context(path);
-  cv::FileStorage storage = OpenFileStorage(ReadFileToString(file), path);
-  const cv::FileNode root = storage.root();
+  const StorageNode root = OpenFileStorage(ReadFileToString(file), path);
   if (!Has(root, "cameras")) {
     if (Has(root, "names")) {
       context.Fail("cameras",
@@ -432,12 +512,12 @@ Rig ReadOpenCv(const std::filesystem::path& file) {
     }
     context.Fail("cameras", "missing");
   }
-  const cv::FileNode cameras = root["cameras"];
+  const StorageNode& cameras = root["cameras"];
   if (!cameras.isSeq() || cameras.size() == 0)
     context.Fail("cameras", "expected a non-empty sequence of cameras");
   Rig rig;
   int index = 0;
-  for (const cv::FileNode& node : cameras) {
+  for (const StorageNode& node : cameras) {
     const Context camera_context = context.WithCamera(fmt::format("#{}", index++), 0);
     if (!node.isMap()) camera_context.Fail("", "expected a map of camera keys");
     Camera camera;
@@ -515,19 +595,19 @@ Rig ReadEasyMocap(const std::filesystem::path& folder) {
   const std::filesystem::path intri_path = folder / "intri.yml";
   const std::filesystem::path extri_path = folder / "extri.yml";
   const std::string intri_name = intri_path.string(), extri_name = extri_path.string();
-  cv::FileStorage intri = OpenFileStorage(ReadFileToString(intri_path), intri_name);
-  cv::FileStorage extri = OpenFileStorage(ReadFileToString(extri_path), extri_name);
+  const StorageNode intri = OpenFileStorage(ReadFileToString(intri_path), intri_name);
+  const StorageNode extri = OpenFileStorage(ReadFileToString(extri_path), extri_name);
   const Context intri_context(intri_name), extri_context(extri_name);
-  const cv::FileNode names = Required(intri.root(), "names", intri_context);
+  const StorageNode& names = Required(intri, "names", intri_context);
   if (!names.isSeq() || names.size() == 0)
     intri_context.Fail("names", "expected a non-empty sequence of camera names");
   Rig rig;
-  for (const cv::FileNode& name_node : names) {
+  for (const StorageNode& name_node : names) {
     Camera camera;
     camera.name = NodeString(name_node, intri_context, "names");
     const Context ci = intri_context.WithCamera(camera.name, 0);
     const Context ce = extri_context.WithCamera(camera.name, 0);
-    const cv::FileNode in = intri.root(), ex = extri.root();
+    const StorageNode &in = intri, &ex = extri;
     const std::string n = camera.name;
     SetIntrinsics(Matrix3(NodeMatrix(Required(in, "K_" + n, ci), ci, "K_" + n), ci, "K_" + n), ci,
                   "K_" + n, &camera);
@@ -1073,27 +1153,11 @@ CalibrationFormat DetectCalibrationFormat(const std::filesystem::path& path, boo
                    path.string());
 }
 
-namespace {
-
-// Runs a FileStorage-based reader; an OpenCV exception while walking the nodes (a defect of
-// the file that the checks above missed) becomes a ParseError naming the file.
-template <typename Reader>
-Rig ReadWithFileStorage(const std::filesystem::path& path, Reader reader) {
-  try {
-    return reader();
-  } catch (const cv::Exception& error) {
-    throw ParseError(path.string(), 0,
-                     fmt::format("malformed OpenCV FileStorage file: {}", error.err));
-  }
-}
-
-}  // namespace
-
 Rig ReadCalibration(const std::filesystem::path& path, CalibrationFormat format) {
   if (format == CalibrationFormat::kAuto) format = DetectCalibrationFormat(path, false);
   switch (format) {
     case CalibrationFormat::kOpenCv:
-      return ReadWithFileStorage(path, [&] { return ReadOpenCv(path); });
+      return ReadOpenCv(path);
     case CalibrationFormat::kToml:
       return ReadToml(path);
     case CalibrationFormat::kQualisys:
@@ -1102,7 +1166,7 @@ Rig ReadCalibration(const std::filesystem::path& path, CalibrationFormat format)
       std::error_code error;
       const std::filesystem::path folder =
           std::filesystem::is_directory(path, error) ? path : path.parent_path();
-      return ReadWithFileStorage(folder, [&] { return ReadEasyMocap(folder); });
+      return ReadEasyMocap(folder);
     }
     case CalibrationFormat::kAuto:
       break;

@@ -604,19 +604,23 @@ TEST(ReadCalibration, BadOpenCvFilesNameFileCameraAndKey) {
               HasSubstr(path.string() + ":3: nested more than 64 levels deep"));
   EXPECT_THAT(error_of("{\"a\": " + std::string(100000, '{') + "\n"),
               HasSubstr("nested more than 64 levels deep"));
-  // A line dedented to a column no enclosing block starts at: OpenCV 4.6's YAML parser loops
-  // forever on this one (found by fuzzing), so it is refused first.
-  EXPECT_THAT(error_of("%YAML:1.0\n    x: t\n  a  -\n\n"),
-              HasSubstr(path.string() + ":3: bad indentation: the line starts at column 3"));
-  EXPECT_THAT(error_of("%YAML:1.0\n---\ncameras:\n  - name: a\n     K: 1\n   t: 2\n"),
-              HasSubstr(":6: bad indentation"));
-  // A bracket in the %YAML line opens nothing (fuzzing: "%YAML:1.[" hid this dedent, another
-  // endless loop, from the check).
-  EXPECT_THAT(error_of("%YAML:1.[\n -L\n-\n-"),
-              HasSubstr(path.string() + ":3: bad indentation: the line starts at column 1"));
-  // Four dashes and text, then lines without a colon: another OpenCV 4.6 endless loop.
-  EXPECT_THAT(error_of("%YAML:1.0\n----ab\nK\nK\n"),
-              HasSubstr(":2: a line starting with '---' must be a document marker"));
+  // Inputs on which OpenCV 4.6's own YAML parser loops forever (found by fuzzing, when it still
+  // read these files): yaml-cpp reads or refuses them at once, each a ParseError naming the file.
+  for (const std::string text :
+       {std::string("%YAML:1.0\n    x: t\n  a  -\n\n"),
+        std::string("%YAML:1.0\n---\ncameras:\n  - name: a\n     K: 1\n   t: 2\n"),
+        std::string("%YAML:1.[\n -L\n-\n-"), std::string("%YAML:1.\n--- - m\n0\n--"),
+        std::string("%YAML:1.\n---\n!n -1\nm\n-"), std::string("%YAML:1.0\n----ab\nK\nK\n"),
+        std::string("%YAML:1.0\n - 1\n- 2\n- 3")})
+    EXPECT_THAT(error_of(text), HasSubstr(path.string())) << text;
+  EXPECT_THAT(
+      error_of("%YAML:1.0\n---\ncameras:\n  - name: a\n     K: 1\n   t: 2\n"),
+      HasSubstr(path.string() + ":5: malformed OpenCV FileStorage file: illegal map value"));
+  // Aliases cannot blow a small file up into a huge tree.
+  std::string aliases = "%YAML:1.0\na0: &a0 [1, 1]\n";
+  for (int k = 1; k <= 24; ++k)
+    aliases += fmt::format("a{}: &a{} [*a{}, *a{}]\n", k, k, k - 1, k - 1);
+  EXPECT_THAT(error_of(aliases), HasSubstr("more than 1000000 values"));
   // JSON too.
   const std::filesystem::path json = dir / "calib.json";
   WriteText(json,

@@ -1,6 +1,7 @@
 #include "markerless/io/toml_reader.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <string_view>
 #include <utility>
 
@@ -59,133 +60,165 @@ bool StartsBefore(const toml::node& a, const toml::node& b) {
   return pa.line != pb.line ? pa.line < pb.line : pa.column < pb.column;
 }
 
-// The text after a backslash in a basic string (text[i] == '\\', on line `line`). toml++ 3.3.0
-// passes it to the same incomplete whitespace test (fuzzing: `"""` and a backslash before U+FEFC),
-// so non-ASCII text is refused there: right after the backslash (never a TOML escape) and, in
-// multi-line strings, as the first character after a line-ending backslash and the blanks and line
-// breaks it trims (valid TOML, which toml++ would misread).
-void RefuseEscapedNonAscii(std::string_view text, std::size_t i, std::size_t line, bool multi_line,
-                           const std::string& path) {
-  const auto non_ascii = [&](std::size_t k) {
-    return k < text.size() && static_cast<unsigned char>(text[k]) >= 0x80;
+// Appends the UTF-8 sequence at text[*i] (a byte >= 0x80) as a TOML escape \uXXXX or \UXXXXXXXX
+// and moves *i to its last byte; ParseError for text that is not UTF-8.
+void AppendEscapedCodePoint(std::string_view text, std::size_t* i, std::size_t line,
+                            const std::string& path, std::string* out) {
+  const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(text[k]); };
+  const unsigned char lead = byte(*i);
+  const int length = lead >= 0xf0 && lead <= 0xf4 ? 4 : lead >= 0xe0 ? 3 : lead >= 0xc2 ? 2 : 0;
+  const auto fail = [&] {
+    throw ParseError(path, line, fmt::format("not UTF-8 text (byte 0x{:02x})", lead));
   };
-  if (non_ascii(i + 1))
-    throw ParseError(path, line,
-                     "a backslash before non-ASCII text (not a TOML escape: \\n, \\t, \\\", "
-                     "\\\\, \\uXXXX, ...)");
-  if (!multi_line) return;
-  std::size_t k = i + 1;
-  std::size_t k_line = line;
-  bool line_break = false;
-  while (k < text.size() && std::string_view(" \t\r\n").find(text[k]) != std::string_view::npos) {
-    if (text[k] == '\n') {
-      ++k_line;
-      line_break = true;
-    }
-    ++k;
+  if (length == 0 || (length == 3 && lead > 0xef) || *i + length > text.size()) fail();
+  std::uint32_t code = lead & (0x7f >> length);
+  for (int k = 1; k < length; ++k) {
+    if ((byte(*i + k) & 0xc0) != 0x80) fail();
+    code = (code << 6) | (byte(*i + k) & 0x3f);
   }
-  if (k > i + 1 && non_ascii(k))
-    throw ParseError(path, k_line,
-                     line_break ? "non-ASCII text right after a line-ending backslash: the TOML "
-                                  "reader (toml++ 3.3) misreads it; join the lines or start the "
-                                  "line with an ASCII character"
-                                : "a line-ending backslash must end its line");
+  const std::uint32_t smallest[] = {0, 0, 0x80, 0x800, 0x10000};
+  if (code < smallest[length] || code > 0x10ffff || (code >= 0xd800 && code <= 0xdfff)) fail();
+  *out += code <= 0xffff ? fmt::format("\\u{:04X}", code) : fmt::format("\\U{:08X}", code);
+  *i += length - 1;
 }
 
-// TOML 1.0 allows non-ASCII text only inside strings and comments (whitespace is space and tab,
-// bare keys are ASCII). toml++ 3.3.0 (Debian 12) reaches __builtin_unreachable — undefined
-// behaviour — for some non-ASCII characters right after a value (e.g. "72.\u041a": its
-// is_non_ascii_horizontal_whitespace misses most of U+00A1..U+049F), found by fuzzing
-// (scripts/fuzz.sh calibration_toml). So such text is refused here, naming the line, before
-// toml++ sees it. The scan follows TOML's four string forms and '#' comments; a string that a
-// newline ends early (an error for toml++ too) ends here as well. A quote starts a string only
-// where a key or value can start (at the start of a line or after '=', '[', '{', ',' or '.',
-// blanks between); elsewhere it is part of a bare token, as toml++ reads it (fuzzing found
-// "x = [[+++'''+++\u0194": toml++ reads +++'''+++ as one bad token and reaches the check on
-// the next character).
-void RefuseNonAsciiOutsideStrings(std::string_view text, const std::string& path) {
+// toml++ 3.3.0 (Debian 12) reaches __builtin_unreachable — undefined behaviour — when it tests
+// some non-ASCII characters for whitespace: its is_non_ascii_horizontal_whitespace misses
+// U+00A1..U+0499, U+2C6E..U+3067 and U+FCF6..U+FEFE. Fuzzing (scripts/fuzz.sh calibration_toml)
+// reached that test right after a value (72.\u041a), after a backslash in a string, after a
+// line-ending backslash and in its scan past a bad token ([ 96"""[c'''\uFEFE). So toml++ is
+// given ASCII text only, with the same meaning:
+//  - outside strings and comments TOML allows only ASCII: other bytes are refused, naming the line;
+//  - in comments they are dropped;
+//  - in strings every non-ASCII character becomes its escape \uXXXX (\UXXXXXXXX), and literal
+//    strings ('...', '''...''') become basic ones ("...", """...""", with \\ and \" escaped), so
+//    that escapes mean what they say; a backslash before a non-ASCII character, never a TOML
+//    escape, is refused.
+// Lines are kept (only characters within a line change), so toml++'s line numbers stay right.
+// The scan follows TOML's four string forms and '#' comments; a string that a newline ends early
+// (an error for toml++ too) ends here as well. A quote starts a string only where a key or value
+// can start (at the start of a line or after '=', '[', '{', ',' or '.', blanks between);
+// elsewhere it is part of a bare token, as toml++ reads it (x = [[+++'''+++ is one bad token).
+std::string AsciiForToml(std::string_view text, const std::string& path) {
   enum class State { kOutside, kComment, kBasic, kLiteral, kMultiBasic, kMultiLiteral };
   State state = State::kOutside;
   std::size_t line = 1;
   char previous = '\n';  // the last character outside strings that is not a blank
   std::size_t string_line = 0;  // where the string being scanned started
+  std::string out;
+  out.reserve(text.size() + text.size() / 8);
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
+    const bool non_ascii = static_cast<unsigned char>(c) >= 0x80;
     const auto starts = [&](std::string_view token) { return text.substr(i, token.size()) == token; };
     if (c == '\n') {
       ++line;
       if (state != State::kMultiBasic && state != State::kMultiLiteral) state = State::kOutside;
       previous = '\n';
+      out.push_back(c);
       continue;
     }
     switch (state) {
       case State::kOutside: {
-        if (static_cast<unsigned char>(c) >= 0x80) {
+        if (non_ascii) {
           throw ParseError(path, line,
                            fmt::format("non-ASCII byte 0x{:02x} outside a string or comment (TOML "
                                        "allows non-ASCII text only in \"strings\" and comments)",
                                        static_cast<unsigned char>(c)));
         }
-        if (c == ' ' || c == '\t' || c == '\r') break;
+        if (c == ' ' || c == '\t' || c == '\r') {
+          out.push_back(c);
+          break;
+        }
         const bool string_may_start =
             std::string_view("\n=[{,.").find(previous) != std::string_view::npos;
         previous = c;
         if (c == '#') {
           state = State::kComment;
+          out.push_back(c);
         } else if (!string_may_start) {
-          // a quote here is part of a bare token
+          out.push_back(c);  // a quote here is part of a bare token
         } else if (starts("\"\"\"")) {
           string_line = line;
           state = State::kMultiBasic;
+          out += "\"\"\"";
           i += 2;
         } else if (starts("'''")) {
           string_line = line;
           state = State::kMultiLiteral;
+          out += "\"\"\"";
           i += 2;
         } else if (c == '"') {
           string_line = line;
           state = State::kBasic;
+          out.push_back('"');
         } else if (c == '\'') {
           string_line = line;
           state = State::kLiteral;
+          out.push_back('"');
+        } else {
+          out.push_back(c);
         }
         break;
       }
       case State::kComment:
+        if (!non_ascii) out.push_back(c);
         break;
       case State::kBasic:
+      case State::kMultiBasic:
         if (c == '\\') {
-          RefuseEscapedNonAscii(text, i, line, /*multi_line=*/false, path);
-          if (i + 1 < text.size() && text[i + 1] != '\n') ++i;  // the escaped character
-        } else if (c == '"') {
+          if (i + 1 < text.size() && static_cast<unsigned char>(text[i + 1]) >= 0x80)
+            throw ParseError(path, line,
+                             "a backslash before non-ASCII text (not a TOML escape: \\n, \\t, "
+                             "\\\", \\\\, \\uXXXX, ...)");
+          out.push_back(c);
+          if (i + 1 < text.size() && text[i + 1] != '\n') out.push_back(text[++i]);
+        } else if (non_ascii) {
+          AppendEscapedCodePoint(text, &i, line, path, &out);
+        } else if (state == State::kBasic && c == '"') {
           state = State::kOutside;
+          out.push_back(c);
+        } else if (state == State::kMultiBasic && starts("\"\"\"")) {
+          state = State::kOutside;
+          out += "\"\"\"";
+          i += 2;
+        } else {
+          out.push_back(c);
         }
         break;
       case State::kLiteral:
-        if (c == '\'') state = State::kOutside;
-        break;
-      case State::kMultiBasic:
-        if (c == '\\') {
-          RefuseEscapedNonAscii(text, i, line, /*multi_line=*/true, path);
-          if (i + 1 < text.size() && text[i + 1] != '\n') ++i;
-        } else if (starts("\"\"\"")) {
+      case State::kMultiLiteral: {
+        std::size_t quotes = 0;  // the run of quotes that closes a multi-line literal string
+        if (state == State::kMultiLiteral && starts("'''"))
+          while (i + quotes < text.size() && text[i + quotes] == '\'') ++quotes;
+        if (state == State::kLiteral && c == '\'') {
           state = State::kOutside;
-          i += 2;
+          out.push_back('"');
+        } else if (quotes > 0) {
+          // Up to two quotes before the closing three are content (TOML 1.0).
+          if (quotes > 5)
+            throw ParseError(path, line, "more than five quotes in a row in a '''string'''");
+          out.append(quotes - 3, '\'');
+          out += "\"\"\"";
+          state = State::kOutside;
+          i += quotes - 1;
+        } else if (non_ascii) {
+          AppendEscapedCodePoint(text, &i, line, path, &out);
+        } else if (c == '\\' || c == '"') {
+          out.push_back('\\');
+          out.push_back(c);
+        } else {
+          out.push_back(c);
         }
         break;
-      case State::kMultiLiteral:
-        if (starts("'''")) {
-          state = State::kOutside;
-          i += 2;
-        }
-        break;
+      }
     }
   }
   // An unterminated string is an error for toml++ too, but where it reads on from depends on its
-  // recovery, not on this scan (fuzzing: an unclosed """ followed by non-ASCII after a value
-  // reached the same undefined behaviour), so it is refused here.
+  // recovery, not on this scan, so it is refused here.
   if (state != State::kOutside && state != State::kComment)
     throw ParseError(path, string_line, "a string opened here is never closed");
+  return out;
 }
 
 class Converter {
@@ -272,10 +305,10 @@ class Converter {
 }  // namespace
 
 TomlDocument ParseToml(std::string text, const std::string& path) {
-  RefuseNonAsciiOutsideStrings(text, path);
+  const std::string ascii = AsciiForToml(text, path);
   toml::table root;
   try {
-    root = toml::parse(text, path);
+    root = toml::parse(ascii, path);
   } catch (const toml::parse_error& error) {
     throw ParseError(path, error.source().begin.line, std::string(error.description()));
   }

@@ -131,15 +131,32 @@ TEST(ParseToml, NonAsciiOnlyInStringsAndComments) {
               HasSubstr("t.toml:4: a backslash before non-ASCII text"));
   EXPECT_THAT(ErrorOf("name = \"a\\\xc2\xa1\"\n"),
               HasSubstr("t.toml:1: a backslash before non-ASCII"));
-  // A line-ending backslash trims the line break and the blanks after it; the first character
-  // it keeps must be ASCII (valid TOML that toml++ 3.3 would misread).
-  EXPECT_THAT(ErrorOf("name = \"\"\"a \\\n\n   \xd0\x9a\"\"\"\n"),
-              HasSubstr("t.toml:3: non-ASCII text right after a line-ending backslash"));
+  // toml++ is given ASCII only (non-ASCII in strings as \u escapes), so the same incomplete
+  // whitespace test is never reached: after a line-ending backslash (valid TOML), in toml++'s
+  // scan past a bad token (fuzzing: [ 96"""[c...'''\uFEFE), anywhere.
+  const TomlDocument trimmed = ParseToml(
+      "a = \"\"\"x \\\n\n   \xd0\x9a\"\"\"\nb = \"\"\"y \\\n   z\xd0\x9a\"\"\"\n", "l.toml");
+  EXPECT_EQ(trimmed.tables[0].entries[0].second.string, "x \xd0\x9a");
+  EXPECT_EQ(trimmed.tables[0].entries[1].second.string, "y z\xd0\x9a");
   EXPECT_THAT(ErrorOf("name = \"\"\"a \\  \xd0\x9a\"\"\"\n"),
-              HasSubstr("t.toml:1: a line-ending backslash must end its line"));
-  // ASCII after a line-ending backslash, and non-ASCII later on that line, are read.
-  const TomlDocument trimmed = ParseToml("name = \"\"\"a \\\n   b\xd0\x9a\"\"\"\n", "l.toml");
-  EXPECT_EQ(trimmed.tables[0].entries[0].second.string, "a b\xd0\x9a");
+              HasSubstr("t.toml:1: Error while parsing string: line-ending backslashes must be"));
+  EXPECT_THROW(
+      ParseToml("[cam1]\nname = \"cam1\"\nszze = [ 96\"\"\"[c''''@'''''['''\xef\xbb\xbe''''7",
+                "f.toml"),
+      ParseError);
+  // Literal strings keep their backslashes and quotes; up to two quotes before a multi-line
+  // literal string's closing three are content; text that is not UTF-8 is refused.
+  const TomlDocument literal = ParseToml(
+      "a = 'C:\\dir \"q\" \xc3\xa9'\nb = '''x\\\n\"\"\"y''''\nc = '''z'''''\nd = "
+      "\"\xf0\x9f\x99\x82\"\n",
+      "q.toml");
+  EXPECT_EQ(literal.tables[0].entries[0].second.string, "C:\\dir \"q\" \xc3\xa9");
+  EXPECT_EQ(literal.tables[0].entries[1].second.string, "x\\\n\"\"\"y'");
+  EXPECT_EQ(literal.tables[0].entries[2].second.string, "z''");
+  EXPECT_EQ(literal.tables[0].entries[3].second.string, "\xf0\x9f\x99\x82");
+  EXPECT_THAT(ErrorOf("s = \"\xff\"\n"), HasSubstr("t.toml:1: not UTF-8 text (byte 0xff)"));
+  EXPECT_THAT(ErrorOf("s = 'a\xc3'\n"), HasSubstr("t.toml:1: not UTF-8 text (byte 0xc3)"));
+  EXPECT_THAT(ErrorOf("s = '''a''''''\n"), HasSubstr("more than five quotes"));
 }
 
 TEST(ParseToml, NestedTablesAreListedByTheirDottedNames) {

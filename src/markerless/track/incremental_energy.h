@@ -10,6 +10,9 @@
 // that can move them (class key: bit s set when move set s moves one of its vertices); a layer
 // of set s re-skins the vertices of the classes with bit s and re-renders those classes, and takes
 // the other classes' masks from the parent (LayerMasks keeps them per particle, view and class).
+// These classes are not part_diagnostics.h's BodyPartition parts: those give each triangle to the
+// part of most of its vertices (right for saying which limb is wrong), while exactness needs every
+// triangle that a moving joint can move at all, shoulder and hip triangles included.
 //
 // Exactness. A vertex that no moving joint reaches gets the same bits (forward kinematics runs
 // from the root; its influences' transforms do not change), so its triangles' masks do too. The
@@ -19,6 +22,9 @@
 // whole mesh of the particle needs none and every class is culled as the full render would. In
 // any other case that view renders every class again from the fully skinned body. So E, the terms
 // and the stored masks equal what SilhouetteEnergy::Evaluate renders (tested).
+//
+// Memory: a LayerMasks holds particles x views x classes masks (200 x 4 x 6 masks of 160 x 120
+// px: 14 MB); the tracker keeps two and renders whole where they would pass 1 GiB.
 #pragma once
 
 #include <Eigen/Core>

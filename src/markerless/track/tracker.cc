@@ -687,8 +687,16 @@ void AnnealedParticleFilter::Impl::EvaluateRows(const FrameObservations& obs,
 int AnnealedParticleFilter::Impl::EvaluateLayer(const FrameObservations& obs, int m,
                                                 std::vector<double>* out) {
   ++layer_serial;  // the masks stored by the layer just before carry layer_serial - 1
-  // Incremental evaluation needs E alone (the search's torso term renders the full skin).
-  const bool usable = incremental && torso_weight == 0;
+  // Incremental evaluation needs E alone (the search's torso term renders the full skin), and
+  // its two layers of class masks (2 N x classes x the views' masks) must stay within
+  // kMaxIncrementalBytes; either way the energies are the same.
+  constexpr double kMaxIncrementalBytes = 1024.0 * 1024.0 * 1024.0;
+  double mask_bytes = 0;
+  for (const ViewObservation& view : obs.views)
+    mask_bytes += 8.0 * ((view.camera.width + 63) / 64) * view.camera.height;
+  const bool usable =
+      incremental && torso_weight == 0 &&
+      2.0 * options.particles * incremental->NumClasses() * mask_bytes <= kMaxIncrementalBytes;
   const int set = usable && m > 0 ? layer_set[m] : -1;
   const bool store = usable && m + 1 < options.layers && layer_set[m + 1] >= 0;
   if (set < 0 && !store) {
