@@ -606,7 +606,7 @@ TEST(ReadCalibration, BadOpenCvFilesNameFileCameraAndKey) {
               HasSubstr("nested more than 64 levels deep"));
   // Inputs on which OpenCV 4.6's own YAML parser loops forever (found by fuzzing, when it still
   // read these files): yaml-cpp reads or refuses them at once, each a ParseError naming the file.
-  for (const std::string text :
+  for (const std::string& text :
        {std::string("%YAML:1.0\n    x: t\n  a  -\n\n"),
         std::string("%YAML:1.0\n---\ncameras:\n  - name: a\n     K: 1\n   t: 2\n"),
         std::string("%YAML:1.[\n -L\n-\n-"), std::string("%YAML:1.\n--- - m\n0\n--"),

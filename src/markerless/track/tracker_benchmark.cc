@@ -3,13 +3,14 @@
 // ("ring:4") at 160x120, N = 200, M = 10, 2 threads, observations rendered from the tracker's
 // own body at the true poses and prepared before timing. Target: >= 10 frames/s.
 // Counters: fps (frames per second, wall), fps_2_free_cores (2 x frames per process CPU second:
-// the rate on an otherwise idle 2-core machine when other jobs load this one), evals_per_s (likelihood evaluations per second), the share
-// of frame time per stage (sample_share: temporal model + perturbation, energy_share: particle
-// energies, weight_share: lambda solve + weights + resampling, estimate_share: weighted mean and
-// its energy), the split of one energy evaluation (measured separately, one thread:
-// energy_skin_share, energy_render_share, energy_compare_share) and mean_error_mm (15 joints).
-// Bodies: the cylinder body always; the 741-vertex MakeHuman proxy bound to the same skeleton
-// when the shared data folder is there ($MARKERLESS_DATA, else the build's default).
+// the rate on an otherwise idle 2-core machine when other jobs load this one), evals_per_s
+// (likelihood evaluations per second), the share of frame time per stage (sample_share: temporal
+// model + perturbation, energy_share: particle energies, weight_share: lambda solve + weights +
+// resampling, estimate_share: weighted mean and its energy), the split of one energy evaluation
+// (measured separately, one thread: energy_skin_share, energy_render_share, energy_compare_share)
+// and mean_error_mm (15 joints). Bodies: the cylinder body always; the 741- and 1,605-vertex
+// MakeHuman proxies bound to the same skeleton when the shared data folder is there
+// ($MARKERLESS_DATA, else the build's default).
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
@@ -203,6 +204,8 @@ void RegisterAll() {
   source.makehuman_dir = *data / "makehuman";
   Register("MakeHumanProxy741",
            std::make_shared<BodyModel>(BuildBody(skeleton, "makehuman:proxy741", source)));
+  Register("MakeHumanFemale1605",
+           std::make_shared<BodyModel>(BuildBody(skeleton, "makehuman:female1605", source)));
 }
 
 }  // namespace
