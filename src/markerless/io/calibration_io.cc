@@ -227,13 +227,12 @@ void CheckFileStorageText(std::string_view text, const std::string& path) {
 // an integer ([-+]digits), a real (decimal or exponent form, or .inf/.nan) or else a string; a
 // quoted scalar is a string; "~", "null" and empty values are none.
 
-// A node of the tree, with the StorageNode accessors the readers use.
+// A node of the tree, with the cv::FileNode accessors the readers used.
 class StorageNode {
  public:
   enum class Type { kNone, kInt, kReal, kString, kSeq, kMap };
 
   bool isNone() const { return type_ == Type::kNone; }
-  bool empty() const { return type_ == Type::kNone; }
   bool isInt() const { return type_ == Type::kInt; }
   bool isReal() const { return type_ == Type::kReal; }
   bool isString() const { return type_ == Type::kString; }
@@ -360,11 +359,8 @@ StorageNode OpenFileStorage(const std::string& text, const std::string& path) {
 
 bool IsNumber(const StorageNode& node) { return node.isInt() || node.isReal(); }
 
-bool Has(const StorageNode& map, std::string_view key) {
-  if (!map.isMap()) return false;
-  const StorageNode& node = map[std::string(key)];
-  return !node.empty() && !node.isNone();
-}
+// (A key of a node that is not a map is none.)
+bool Has(const StorageNode& map, std::string_view key) { return !map[std::string(key)].isNone(); }
 
 double NodeNumber(const StorageNode& node, const Context& context, std::string_view key) {
   if (!IsNumber(node)) context.Fail(key, "expected a number");
@@ -374,7 +370,7 @@ double NodeNumber(const StorageNode& node, const Context& context, std::string_v
 const StorageNode& Required(const StorageNode& map, std::string_view key, const Context& context) {
   if (!map.isMap()) context.Fail(key, "missing (the enclosing node is not a map)");
   const StorageNode& node = map[std::string(key)];
-  if (node.empty() || node.isNone()) context.Fail(key, "missing");
+  if (node.isNone()) context.Fail(key, "missing");
   return node;
 }
 
@@ -412,7 +408,7 @@ Matrix NodeMatrix(const StorageNode& node, const Context& context, std::string_v
       context.Fail(key, fmt::format("bad matrix size {}x{}", matrix.rows, matrix.cols));
     }
     const StorageNode& dt = node["dt"];
-    if (!dt.empty() && dt.isString()) {
+    if (dt.isString()) {
       const std::string type = dt.string();
       if (type.size() != 1 || std::string_view("ucwsifdh").find(type[0]) == std::string_view::npos)
         context.Fail(key, fmt::format("unsupported matrix element type dt = '{}'", type));

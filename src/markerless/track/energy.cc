@@ -246,10 +246,9 @@ double SilhouetteEnergy::CombineTerms(int usable, double silhouette_sum, double 
 double SilhouetteEnergy::Evaluate(const FrameObservations& observations,
                                   const Eigen::Ref<const Eigen::VectorXd>& frame,
                                   EnergyScratch* scratch, EnergyTerms* terms) const {
-  CheckUsableViews(observations);  // before the frame, as ever (EvaluateRendered checks again)
-  PoseBody(frame, scratch);
-  return EvaluateRendered(observations, scratch, terms,
-                          [&](int v, EnergyScratch* s) { RenderPosed(observations.views[v], s); });
+  return EvaluateRendered(
+      observations, scratch, terms, [&] { PoseBody(frame, scratch); },
+      [&](int v, EnergyScratch* s) { RenderPosed(observations.views[v], s); });
 }
 
 void SilhouetteEnergy::RenderView(const ViewObservation& view,

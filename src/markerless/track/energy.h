@@ -86,14 +86,17 @@ class SilhouetteEnergy {
                   const Eigen::Ref<const Eigen::VectorXd>& frame, EnergyScratch* scratch,
                   EnergyTerms* terms = nullptr) const;
 
-  // E from masks the caller renders: render(v, scratch) fills scratch->rendered with the model
-  // mask of observations.views[v], for each usable view v in order; the terms are summed exactly
-  // as Evaluate sums them (Evaluate = PoseBody + this with RenderPosed), so that a caller that
-  // renders the same masks another way (track/incremental_energy.h) gets the same bits.
-  template <typename RenderFn>
+  // E from masks the caller renders: once the views are checked (CheckUsableViews), prepare()
+  // runs once (e.g. checks the frame and poses the body), then render(v, scratch) fills
+  // scratch->rendered with the model mask of observations.views[v], for each usable view v in
+  // order; the terms are summed exactly as Evaluate sums them (Evaluate = this with PoseBody and
+  // RenderPosed), so that a caller that renders the same masks another way
+  // (track/incremental_energy.h) gets the same bits.
+  template <typename PrepareFn, typename RenderFn>
   double EvaluateRendered(const FrameObservations& observations, EnergyScratch* scratch,
-                          EnergyTerms* terms, RenderFn&& render) const {
+                          EnergyTerms* terms, PrepareFn&& prepare, RenderFn&& render) const {
     const int usable = CheckUsableViews(observations);
+    prepare();
     double silhouette_sum = 0, contour_sum = 0, unexplained_sum = 0;
     for (int v = 0; v < static_cast<int>(observations.views.size()); ++v) {
       const ViewObservation& view = observations.views[v];

@@ -13,6 +13,7 @@
 #include "markerless/body/body_builders.h"
 #include "markerless/body/humanoid.h"
 #include "markerless/camera/rig.h"
+#include "markerless/track/energy_test_scene.h"
 #include "markerless/util/allocation_counter.h"
 #include "markerless/util/error.h"
 #include "markerless/util/random.h"
@@ -188,42 +189,7 @@ TEST(EnergyTermsTest, FusedPassMatchesDefinitionOnRandomMasks) {
 
 // --- Rendered bodies through a 4-camera ring ------------------------------------------------
 
-struct Scene {
-  Skeleton skeleton = MakeSampleHumanoid();
-  std::unique_ptr<SkinningModel> model;
-  Rig rig = MakePresetRig("ring:4", 640, 480);  // tracked at 160 x 120 (factor 4)
-  Eigen::VectorXd truth;
-  FrameObservations observations;
-
-  explicit Scene(bool cylinders) {
-    if (cylinders) {
-      model = std::make_unique<SkinningModel>(MakeCylinderBody(skeleton));
-    } else {
-      ProceduralBodyOptions options;
-      options.voxel_size_m = 0.05;
-      model = std::make_unique<SkinningModel>(MakeProceduralBody(skeleton, options));
-    }
-    truth = skeleton.RestFrame();
-    truth[1] = 0.95;  // pelvis height [m]: feet on the floor
-    truth[4] = 0.4;   // heading
-    SetChannel("lhumerus", DofType::kRz, -0.9);
-    SetChannel("rfemur", DofType::kRx, -0.5);
-    SetChannel("rtibia", DofType::kRx, 0.7);
-    // Observations rendered at full resolution, then prepared (downsampled) as real masks are.
-    SkinningScratch skin(*model);
-    PoseSkin(*model, truth, &skin);
-    SilhouetteRenderer renderer;
-    observations.views.resize(rig.cameras.size());
-    for (std::size_t v = 0; v < rig.cameras.size(); ++v) {
-      BitMask full;
-      renderer.Render(rig.cameras[v], skin.vertices, model->triangles(), &full);
-      PrepareViewObservation(rig.cameras[v], full, {}, &observations.views[v]);
-    }
-  }
-  void SetChannel(const char* joint, DofType type, double value) {
-    truth[*skeleton.FindChannel(skeleton.JointIndex(joint), type)] = value;
-  }
-};
+using Scene = testing::EnergyTestScene;
 
 class EnergySceneTest : public ::testing::TestWithParam<bool> {};
 

@@ -122,10 +122,9 @@ double IncrementalEnergy::EvaluateStoring(const FrameObservations& observations,
                                           const Eigen::Ref<const Eigen::VectorXd>& frame,
                                           IncrementalScratch* scratch, LayerMasks* store,
                                           int particle, EnergyTerms* terms) const {
-  energy_->CheckUsableViews(observations);
-  energy_->PoseBody(frame, &scratch->energy);
   return energy_->EvaluateRendered(
-      observations, &scratch->energy, terms, [&](int v, EnergyScratch*) {
+      observations, &scratch->energy, terms, [&] { energy_->PoseBody(frame, &scratch->energy); },
+      [&](int v, EnergyScratch*) {
         scratch->targets.clear();
         for (int k = 0; k < NumClasses(); ++k)
           scratch->targets.push_back(&store->mask(particle, v, k));
@@ -141,17 +140,18 @@ double IncrementalEnergy::EvaluateMoved(const FrameObservations& observations,
                                         int particle, EnergyTerms* terms) const {
   const MoveSet& set = sets_.at(set_index);
   const SkinningModel& model = energy_->model();
-  energy_->CheckUsableViews(observations);
-  energy_->CheckFrame(frame);
   SkinningScratch& skin = scratch->energy.skin;
   // PoseSkin's steps (the same bits), the vertices only for the move set's classes.
-  ComputeJointTransforms(model.skeleton(), frame, &skin.world_from_joint);
-  ComputeSkinningMatrices(model, skin.world_from_joint, &skin.world_from_bind);
-  SkinSubset(set.skin, skin.world_from_bind, &scratch->subset_vertices);
+  const auto pose_moved_classes = [&] {
+    energy_->CheckFrame(frame);
+    ComputeJointTransforms(model.skeleton(), frame, &skin.world_from_joint);
+    ComputeSkinningMatrices(model, skin.world_from_joint, &skin.world_from_bind);
+    SkinSubset(set.skin, skin.world_from_bind, &scratch->subset_vertices);
+  };
   if (static_cast<int>(scratch->fresh.size()) < NumClasses()) scratch->fresh.resize(NumClasses());
   bool fully_skinned = false;
   return energy_->EvaluateRendered(
-      observations, &scratch->energy, terms, [&](int v, EnergyScratch*) {
+      observations, &scratch->energy, terms, pose_moved_classes, [&](int v, EnergyScratch*) {
         const ViewObservation& view = observations.views[v];
         BitMask& rendered = scratch->energy.rendered;
         if (parents.clean(parent, v)) {

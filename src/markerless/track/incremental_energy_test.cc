@@ -8,6 +8,7 @@
 #include "markerless/body/body_builders.h"
 #include "markerless/body/humanoid.h"
 #include "markerless/camera/rig.h"
+#include "markerless/track/energy_test_scene.h"
 #include "markerless/util/error.h"
 #include "markerless/util/random.h"
 
@@ -24,30 +25,9 @@ std::vector<char> Subtree(const Skeleton& skeleton, const char* name) {
   return flags;
 }
 
-struct Scene {
-  Skeleton skeleton = MakeSampleHumanoid();
-  std::unique_ptr<SkinningModel> model;
-  Rig rig = MakePresetRig("ring:4", 640, 480);
-  Eigen::VectorXd truth;
-  FrameObservations observations;
-
-  Scene() {
-    ProceduralBodyOptions options;
-    options.voxel_size_m = 0.05;
-    model = std::make_unique<SkinningModel>(MakeProceduralBody(skeleton, options));
-    truth = skeleton.RestFrame();
-    truth[1] = 0.95;
-    truth[4] = 0.4;
-    SkinningScratch skin(*model);
-    PoseSkin(*model, truth, &skin);
-    SilhouetteRenderer renderer;
-    observations.views.resize(rig.cameras.size());
-    for (std::size_t v = 0; v < rig.cameras.size(); ++v) {
-      BitMask full;
-      renderer.Render(rig.cameras[v], skin.vertices, model->triangles(), &full);
-      PrepareViewObservation(rig.cameras[v], full, {}, &observations.views[v]);
-    }
-  }
+// The procedural skin's scene (energy_test_scene.h).
+struct Scene : testing::EnergyTestScene {
+  Scene() : testing::EnergyTestScene(/*cylinders=*/false) {}
 };
 
 void ExpectSameTerms(const EnergyTerms& a, const EnergyTerms& b, const std::string& what) {
