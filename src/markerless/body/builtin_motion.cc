@@ -11,18 +11,24 @@ namespace markerless {
 
 namespace {
 
-// Writes a desired joint rotation (relative to the joint's rest frame) into the joint's rotation
-// channels by decomposing it in the joint's rotation order; the joint must have all three.
+// Writes a desired joint rotation, about axes of the world at the rest pose (X left, Y up, Z
+// forward for a skeleton facing +Z), into the joint's rotation channels: in the joint's own frame,
+// whose rest orientation in the world is W (an ASF bone's `axis`; identity for the sample
+// humanoid), the rotation is W^T rotation W; decomposed in the joint's rotation order. So the
+// walk is the same on skeletons whose joint frames differ. The joint must have the channels.
 void SetJointRotation(const Skeleton& skeleton, int joint, const Eigen::Matrix3d& rotation,
-                      Eigen::VectorXd* frame) {
+                      const JointTransforms& rest, Eigen::VectorXd* frame) {
   const Joint& j = skeleton.joint(joint);
-  const Eigen::Vector3d angles = EulerFromRotation(rotation, j.rotation_order);
+  const Eigen::Matrix3d w = rest[joint].linear();
+  const Eigen::Vector3d angles = EulerFromRotation(w.transpose() * rotation * w, j.rotation_order);
   for (int k = 0; k < 3; ++k) {
     const DofType type = static_cast<DofType>(static_cast<int>(DofType::kRx) +
                                               static_cast<int>(j.rotation_order.axes[k]));
     const std::optional<int> channel = skeleton.FindChannel(joint, type);
-    MARKERLESS_CHECK(channel.has_value() || std::abs(angles[k]) < 1e-12,
-                     "joint '{}' lacks channel {} needed by the walk", j.name, DofTypeName(type));
+    if (!channel && std::abs(angles[k]) >= 1e-12)
+      MARKERLESS_THROW(InvalidInputError,
+                       "the built-in walk cannot drive this skeleton: joint '{}' has no {} channel",
+                       j.name, DofTypeName(type));
     if (channel) (*frame)[*channel] = angles[k];
   }
 }
@@ -30,9 +36,45 @@ void SetJointRotation(const Skeleton& skeleton, int joint, const Eigen::Matrix3d
 void SetChannel(const Skeleton& skeleton, int joint, DofType type, double value,
                 Eigen::VectorXd* frame) {
   const std::optional<int> channel = skeleton.FindChannel(joint, type);
-  MARKERLESS_CHECK(channel.has_value(), "joint '{}' has no channel {} needed by the walk",
-                   skeleton.joint(joint).name, DofTypeName(type));
+  if (!channel)
+    MARKERLESS_THROW(InvalidInputError,
+                     "the built-in walk cannot drive this skeleton: joint '{}' has no {} channel",
+                     skeleton.joint(joint).name, DofTypeName(type));
   (*frame)[*channel] = value;
+}
+
+// The elbow's hinge channel and the sign of a flexion on it: the sample humanoid's Ry (flexion
+// -Ry on the left, +Ry on the right), else the joint's only rotation channel (a CMU ASF radius:
+// rx), signed so that flexing from the rest pose moves the hand forward (+Z, the way the walk
+// faces at heading 0).
+struct ElbowHinge {
+  int channel = -1;
+  double sign = 1.0;
+};
+
+ElbowHinge FindElbowHinge(const Skeleton& skeleton, int radius, int side) {
+  const Joint& joint = skeleton.joint(radius);
+  if (const std::optional<int> ry = skeleton.FindChannel(radius, DofType::kRy);
+      ry && joint.channels.size() == 3)
+    return {*ry, side == 0 ? -1.0 : 1.0};
+  std::vector<int> rotations;
+  for (int c = 0; c < static_cast<int>(joint.channels.size()); ++c)
+    if (IsRotation(joint.channels[c])) rotations.push_back(skeleton.ChannelOffset(radius) + c);
+  if (rotations.size() != 1)
+    MARKERLESS_THROW(InvalidInputError,
+                     "the built-in walk cannot drive this skeleton: its elbow '{}' has neither "
+                     "three rotation channels nor a single hinge channel",
+                     joint.name);
+  const auto hand_z = [&](double angle) {
+    Eigen::VectorXd frame = skeleton.RestFrame();
+    frame[rotations[0]] += angle;
+    JointTransforms transforms;
+    ComputeJointTransforms(skeleton, frame, &transforms);
+    const std::vector<int> children = skeleton.Children(radius);
+    return children.empty() ? EndSitePosition(skeleton, transforms, radius).z()
+                            : transforms[children[0]].translation().z();
+  };
+  return {rotations[0], hand_z(0.3) >= hand_z(-0.3) ? 1.0 : -1.0};
 }
 
 }  // namespace
@@ -53,6 +95,8 @@ Motion MakeWalkMotion(const Skeleton& skeleton, const WalkMotionOptions& options
   const int humerus[2] = {skeleton.JointIndex("lhumerus"), skeleton.JointIndex("rhumerus")};
   const int radius[2] = {skeleton.JointIndex("lradius"), skeleton.JointIndex("rradius")};
   const int thorax = skeleton.JointIndex("thorax");
+  const ElbowHinge elbow_hinge[2] = {FindElbowHinge(skeleton, radius[0], 0),
+                                     FindElbowHinge(skeleton, radius[1], 1)};
 
   // Standing height of the pelvis: the rest-pose distance from the root down to the lowest toe.
   const std::vector<Eigen::Vector3d> rest = ComputeJointPositions(skeleton, skeleton.RestFrame());
@@ -90,14 +134,17 @@ Motion MakeWalkMotion(const Skeleton& skeleton, const WalkMotionOptions& options
     SetChannel(skeleton, root, DofType::kTy, position.y(), &frame);
     SetChannel(skeleton, root, DofType::kTz, position.z(), &frame);
     const double pelvis_twist = 4.0 * kDegree * std::sin(phase);
-    SetJointRotation(skeleton, root, AxisRotation(Axis::kY, heading + pelvis_twist), &frame);
-    SetJointRotation(skeleton, thorax, AxisRotation(Axis::kY, -1.6 * pelvis_twist), &frame);
+    SetJointRotation(skeleton, root, AxisRotation(Axis::kY, heading + pelvis_twist),
+                     rest_transforms, &frame);
+    SetJointRotation(skeleton, thorax, AxisRotation(Axis::kY, -1.6 * pelvis_twist), rest_transforms,
+                     &frame);
 
     for (int side = 0; side < 2; ++side) {
       const double leg_phase = phase + side * std::numbers::pi;
       // Hip flexion (leg forward, +Z) is a negative rotation about X; flexion leads the cycle.
       const double hip = options.hip_swing_deg * kDegree * std::sin(leg_phase);
-      SetJointRotation(skeleton, femur[side], AxisRotation(Axis::kX, -hip - 4.0 * kDegree), &frame);
+      SetJointRotation(skeleton, femur[side], AxisRotation(Axis::kX, -hip - 4.0 * kDegree),
+                       rest_transforms, &frame);
       // The knee flexes (positive about X) during swing, when the hip moves forward.
       const double swing = std::max(0.0, std::cos(leg_phase));
       const double knee = (6.0 + options.knee_swing_deg * swing * swing) * kDegree;
@@ -107,9 +154,9 @@ Motion MakeWalkMotion(const Skeleton& skeleton, const WalkMotionOptions& options
       const double arm_swing = -options.arm_swing_deg * kDegree * std::sin(leg_phase);
       SetJointRotation(skeleton, humerus[side],
                        AxisRotation(Axis::kX, arm_swing) * AxisRotation(Axis::kZ, arm_down),
-                       &frame);
+                       rest_transforms, &frame);
       const double elbow = (18.0 + 10.0 * std::max(0.0, -std::sin(leg_phase))) * kDegree;
-      SetChannel(skeleton, radius[side], DofType::kRy, side == 0 ? -elbow : elbow, &frame);
+      frame[elbow_hinge[side].channel] = elbow_hinge[side].sign * elbow;
     }
     motion.frames.row(f) = frame.transpose();
   }

@@ -153,6 +153,10 @@ void AddRobustnessFlags(CLI::App* app, AnnealingOptions* annealing) {
                   "Adaptive proposals: the first layer's stddev of each DOF is max(P_0, G |last "
                   "step|) (capped at a quarter of its range); 0: P_0 only")
       ->capture_default_str();
+  app->add_flag("--root-turns", annealing->turn_root,
+                "The root's rotation steps as one rotation (no axis is lost near gimbal lock) "
+                "instead of per Euler channel (the default, which tracked CMU boxing better; "
+                "track/tracker.h)");
   app->add_flag("--limb-layers,!--no-limb-layers", annealing->limb_layers,
                 "Hierarchical schedule: the limb layers move one limb each, in turn (left arm, right "
                 "arm, left leg, right leg)");

@@ -269,16 +269,36 @@ TEST(TrackCommand, FlagsMapOntoTheTrackingOptions) {
 TEST(TrackCommand, ScheduleAndRefinementFlagsReachTheTracker) {
   const fs::path dir = testing::MakeTempDir();
   ::testing::internal::CaptureStdout();
-  EXPECT_EQ(RunMarkerless({"track", Capture2().string(), "--out", (dir / "result").string(),
-                           "--masks", "truth", "--particles", "20", "--layers", "3", "--frames",
-                           "0:1", "--threads", "1", "--quiet", "--temporal", "root_pose",
-                           "--refine", "2", "--refine-step", "0.05", "--no-limb-layers",
-                           "--torso-layers", "1"}),
+  EXPECT_EQ(RunMarkerless({"track",
+                           Capture2().string(),
+                           "--out",
+                           (dir / "result").string(),
+                           "--masks",
+                           "truth",
+                           "--particles",
+                           "20",
+                           "--layers",
+                           "3",
+                           "--frames",
+                           "0:1",
+                           "--threads",
+                           "1",
+                           "--quiet",
+                           "--temporal",
+                           "root_pose",
+                           "--refine",
+                           "2",
+                           "--refine-step",
+                           "0.05",
+                           "--no-limb-layers",
+                           "--torso-layers",
+                           "1",
+                           "--root-turns"}),
             0);
   ::testing::internal::GetCapturedStdout();
   const TrackingResultInfo info = ReadTrackingResultInfo(dir / "result");
   ExpectContains(info.options_json, "\"temporal\":\"root_pose\"");
-  ExpectContains(info.options_json, "refine=2x0.05; torso_layers=1; limb_layers=off");
+  ExpectContains(info.options_json, "root_turns; refine=2x0.05; torso_layers=1; limb_layers=off");
 }
 
 // Input errors found after parsing reach main (which prints them) as InvalidInputError with a

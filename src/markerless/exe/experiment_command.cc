@@ -34,7 +34,7 @@ std::vector<ExperimentMotion> ExperimentMotionsFromFlags(
   std::vector<ExperimentMotion> result;
   std::size_t next = 0;
   for (const std::filesystem::path& motion : motions) {
-    ExperimentMotion m{motion.stem().string(), {}, motion};
+    ExperimentMotion m{motion.stem().string(), {}, motion, {}};
     if (LowerExtension(motion) == ".amc")
       m.skeleton = skeletons.size() == 1 ? skeletons[0] : skeletons[next++];
     result.push_back(std::move(m));

@@ -174,7 +174,9 @@ TEST(MarkerlessBinary, HelpAndVersionExitZero) {
     const BinaryRun run = RunBinary(args, dir);
     EXPECT_EQ(run.exit_code, kExitSuccess) << args[0] << ": " << run.err;
     EXPECT_FALSE(run.out.empty()) << args[0];
-    if (args[0] == "--help") EXPECT_THAT(run.out, HasSubstr("Exit codes"));
+    if (args[0] == "--help") {
+      EXPECT_THAT(run.out, HasSubstr("Exit codes"));
+    }
   }
 }
 

@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -14,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "markerless/body/builtin_motion.h"
 #include "markerless/body/humanoid.h"
 #include "markerless/body/kinematics.h"
 #include "markerless/util/error.h"
@@ -922,6 +925,38 @@ TEST(AsfAmc, TruncationsNeverCrash) {
   // A cut inside a frame is a missing bone or a short line, except cuts right after a
   // complete frame or inside a number (which leave a shorter valid number).
   EXPECT_GT(amc_failures, amc_total * 9 / 10);
+}
+
+// The built-in walk (body/builtin_motion.h) drives a CMU skeleton, whose joint frames are turned
+// by the bones' `axis` entries, as it drives the sample humanoid: its rotations are given about
+// the world's axes. The arms hang (wrists well below the shoulders, not raised as when the
+// rotations were applied in the ASF frames), the forearms flex forward, a toe touches the floor
+// and the legs swing in antiphase.
+TEST(AsfAmc, BuiltInWalkDrivesACmuSkeleton) {
+  MARKERLESS_REQUIRE_SHARED_DATA();
+  const AsfData asf = ReadAsf(testing::SharedDataFile("cmu_asf_amc/07-walk.asf"));
+  const Skeleton& skeleton = asf.skeleton;
+  const Motion motion = MakeWalkMotion(skeleton, {.duration_s = 2.2, .speed_mps = 1.0});
+  const auto index = [&](const char* name) { return skeleton.JointIndex(name); };
+  for (int f = 0; f < motion.NumFrames(); f += 6) {
+    const auto p = ComputeJointPositions(skeleton, motion.Frame(f));
+    for (const char* side : {"l", "r"}) {
+      const Eigen::Vector3d shoulder = p[index(fmt::format("{}humerus", side).c_str())];
+      const Eigen::Vector3d elbow = p[index(fmt::format("{}radius", side).c_str())];
+      const Eigen::Vector3d wrist = p[index(fmt::format("{}wrist", side).c_str())];
+      EXPECT_LT(wrist.y(), shoulder.y() - 0.4) << side << " arm, frame " << f;
+      EXPECT_GT(wrist.z(), elbow.z()) << side << " forearm, frame " << f;
+    }
+    JointTransforms transforms;
+    ComputeJointTransforms(skeleton, motion.Frame(f), &transforms);
+    double lowest = 1e9;
+    for (int j = 0; j < skeleton.NumJoints(); ++j)
+      lowest = std::min(lowest, EndSitePosition(skeleton, transforms, j).y());
+    EXPECT_NEAR(lowest, 0.0, 0.06) << "frame " << f;
+  }
+  const int quarter = static_cast<int>(1.1 / 4 * 60);
+  const auto p = ComputeJointPositions(skeleton, motion.Frame(quarter));
+  EXPECT_GT(std::abs(p[index("lfoot")].z() - p[index("rfoot")].z()), 0.3);
 }
 
 }  // namespace

@@ -90,7 +90,9 @@ std::map<std::string, RawParameter> WalkParameters(const std::string& b, std::ve
       p += parameter.data.size();
       const int description_length = static_cast<uint8_t>(b.at(p));
       parameter.description = b.substr(p + 1, description_length);
-      if (offset != 0) EXPECT_EQ(offset_at + offset, p + 1 + description_length) << name;
+      if (offset != 0) {
+        EXPECT_EQ(offset_at + offset, p + 1 + description_length) << name;
+      }
       pending.push_back({id, {name, parameter}});
     }
     if (offset == 0) break;

@@ -139,7 +139,9 @@ TEST(TrackingResultTest, RoundTripThroughFolder) {
     EXPECT_EQ(read.log[k].lost, written.log[k].lost);
     EXPECT_EQ(read.log[k].ess, written.log[k].ess);
     EXPECT_EQ(std::isnan(read.log[k].unexplained), k == 0);
-    if (k > 0) EXPECT_EQ(read.log[k].unexplained, written.log[k].unexplained);
+    if (k > 0) {
+      EXPECT_EQ(read.log[k].unexplained, written.log[k].unexplained);
+    }
     for (int p = 0; p < 5; ++p) {
       if (k == 0)
         EXPECT_TRUE(std::isnan(read.log[k].off_silhouette[p]));

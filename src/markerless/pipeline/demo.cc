@@ -88,7 +88,8 @@ DemoSummary RunDemoPipeline(const DemoOptions& options,
     if (progress) progress(p);
   };
   const auto step = [&notify](int k, const std::string& stage) {
-    notify(DemoProgress{.step = k, .steps = 9, .label = stage});
+    notify(
+        DemoProgress{.step = k, .steps = 9, .label = stage, .done = 0, .total = 0, .detail = {}});
   };
   const Timer timer;
   namespace fs = std::filesystem;
@@ -187,7 +188,8 @@ DemoSummary RunDemoPipeline(const DemoOptions& options,
                           .steps = 9,
                           .label = "render",
                           .done = static_cast<int>(b) * num_pictures + p + 1,
-                          .total = num_pictures * static_cast<int>(bodies.size())});
+                          .total = num_pictures * static_cast<int>(bodies.size()),
+                          .detail = {}});
     }
     body_summaries.push_back({{"name", bodies[b].name},
                               {"file", "body_" + bodies[b].name + ".glb"},
@@ -209,7 +211,8 @@ DemoSummary RunDemoPipeline(const DemoOptions& options,
   const SynthSummary capture = SynthesizeCapture(
       skeleton, motion, bodies[0].body, rig, synth, staging / "capture",
       [&notify](int done, int total) {
-        notify(DemoProgress{.step = 5, .steps = 9, .label = "capture", .done = done, .total = total});
+        notify(DemoProgress{
+            .step = 5, .steps = 9, .label = "capture", .done = done, .total = total, .detail = {}});
       });
 
   const fs::path capture_dir = staging / "capture";

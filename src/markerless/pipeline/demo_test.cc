@@ -23,7 +23,9 @@ TEST(DemoPipeline, WritesAReportWithExactRoundTrips) {
   options.picture_frames = 2;
   int steps = 0;
   const DemoSummary result = RunDemoPipeline(options, [&](const DemoProgress& p) {
-    if (p.total == 0) EXPECT_EQ(p.step, ++steps);
+    if (p.total == 0) {
+      EXPECT_EQ(p.step, ++steps);
+    }
   });
   EXPECT_EQ(steps, 9);
   EXPECT_LT(result.bvh_round_trip_mm, 0.1);

@@ -70,6 +70,9 @@ struct DofInfo {
          high = std::numeric_limits<double>::infinity();
   bool rotation = false;
   int group = -1;  // index into rotation groups, -1 for a single DOF
+  // Root turns (AnnealingOptions::turn_root): the axis (0 x, 1 y, 2 z of the root's rotation
+  // frame) whose component of the turn vector this DOF's step is; -1: the step adds to the value.
+  int turn_axis = -1;
 };
 
 // A joint whose three rotation channels are all in the state: dof[k] is the state index of the
@@ -174,6 +177,7 @@ bool AnnealingOptions::Check(std::string* why) const {
 std::string RobustnessSettings(const AnnealingOptions& options) {
   const RecoveryOptions& r = options.recovery;
   std::string schedule;
+  if (options.turn_root) schedule += "; root_turns";
   if (options.refine.rounds > 0)
     schedule += fmt::format("; refine={}x{}", options.refine.rounds, options.refine.rotation_step);
   if (options.hierarchical && (options.limb_layers || options.torso_layers > 0))
@@ -278,14 +282,44 @@ struct AnnealedParticleFilter::Impl {
   void SampleParticle(const ParticleMatrix& source, int parent, int i, int frame, int layer,
                       double scale, const std::vector<char>& moves, const Eigen::VectorXd* velocity) {
     RandomStream random(options.seed, StreamId(frame, layer, i));
-    const int dofs = layout.Size();
-    for (int d = 0; d < dofs; ++d) {
-      double value = source(parent, d);
-      if (velocity) value += (*velocity)[d];
-      if (moves[d]) value += scale * frame_stddev[d] * random.Normal();
-      current(i, d) = Constrain(info[d], value);
-    }
+    current.row(i) = source.row(parent);
+    MoveRow(current.row(i), [&](int d) {
+      double step = velocity ? (*velocity)[d] : 0.0;
+      if (moves[d]) step += scale * frame_stddev[d] * random.Normal();
+      return step;
+    });
   }
+
+  // Moves `row` by one step per DOF, step_of(d) (called once per DOF, in DOF order, so that the
+  // random draws keep their order): a single DOF becomes Constrain(x_d + step); the root's
+  // rotation DOFs, with root turns (turn_axis >= 0), together turn the root by the rotation
+  // vector v (v[turn_axis] = step): R(q') = Exp(v) R(q) (TurnRootBy). A zero step leaves a DOF's
+  // value as it is, bit for bit.
+  template <typename StepOf>
+  void MoveRow(Eigen::Ref<Eigen::RowVectorXd> row, StepOf&& step_of) const {
+    Eigen::Vector3d turn = Eigen::Vector3d::Zero();
+    bool turning = false;
+    for (int d = 0; d < row.size(); ++d) {
+      const double step = step_of(d);
+      if (info[d].turn_axis >= 0) {
+        turn[info[d].turn_axis] = step;
+        turning = turning || step != 0.0;
+      } else {
+        row[d] = Constrain(info[d], row[d] + step);
+      }
+    }
+    if (turning) TurnRootBy(row, turn);
+  }
+  // R(q') = Exp(v) R(q) for the root's rotation group, q' the Euler solution nearest q (each angle
+  // wrapped to (-pi, pi]).
+  void TurnRootBy(Eigen::Ref<Eigen::RowVectorXd> row, const Eigen::Vector3d& v) const;
+  // The rotation vector v with R(b) = Exp(v) R(a) for the root's rotation group (zero without
+  // root turns).
+  Eigen::Vector3d RootTurnBetween(const Eigen::Ref<const Eigen::RowVectorXd>& a,
+                                  const Eigen::Ref<const Eigen::RowVectorXd>& b) const;
+  // Per DOF, the step that takes a to b in MoveRow's terms: Difference(d, b_d, a_d) for single
+  // DOFs, RootTurnBetween's components for the root turn.
+  Eigen::VectorXd StepBetween(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const;
 
   // The annealing of one frame (M layers); fills `estimate` and leaves the resampled last layer
   // in `particles`. `frame` keys the random streams.
@@ -369,6 +403,7 @@ struct AnnealedParticleFilter::Impl {
 
   std::vector<DofInfo> info;
   std::vector<RotationGroup> groups;
+  int turn_group = -1;         // the root's group when its steps are turns (root turns), else -1
   std::vector<int> dof_stage;  // 1 or 2 per DOF
   // The schedule, per layer m: which DOFs it perturbs, and the stddev factor of its step.
   std::vector<std::vector<char>> layer_moves;
@@ -543,7 +578,7 @@ AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::Pattern
       for (int sign = 0; sign < 2; ++sign) {
         Eigen::Ref<Eigen::RowVectorXd> row = refine_set.row(2 * d + sign);
         row = x.transpose();
-        row[d] = Constrain(info[d], x[d] + (sign == 0 ? step : -step));
+        MoveRow(row, [&](int k) { return k == d ? (sign == 0 ? step : -step) : 0.0; });
       }
     }
     EvaluateRows(obs, refine_set, 2 * dofs, &refine_energies);
@@ -554,7 +589,9 @@ AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::Pattern
     for (int d = 0; d < dofs; ++d) {
       const int row = refine_energies[2 * d] <= refine_energies[2 * d + 1] ? 2 * d : 2 * d + 1;
       if (!(refine_energies[row] < e)) continue;
-      delta[d] = Difference(d, refine_set(row, d), x[d]);
+      // The move made: the value's change (a reflection at a limit included), or the turn.
+      delta[d] = info[d].turn_axis >= 0 ? factor * r.rotation_step * (row == 2 * d ? 1.0 : -1.0)
+                                        : Difference(d, refine_set(row, d), x[d]);
       if (refine_energies[row] < best_single) {
         best_single = refine_energies[row];
         best_row = row;
@@ -563,8 +600,8 @@ AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::Pattern
     if (best_row < 0) continue;  // no move lowers E at this step: try smaller steps
     for (int k = 0; k < 2; ++k) {
       Eigen::Ref<Eigen::RowVectorXd> row = refine_set.row(k);
-      for (int d = 0; d < dofs; ++d)
-        row[d] = Constrain(info[d], x[d] + (k == 0 ? 1.0 : 0.5) * delta[d]);
+      row = x.transpose();
+      MoveRow(row, [&](int d) { return (k == 0 ? 1.0 : 0.5) * delta[d]; });
     }
     EvaluateRows(obs, refine_set, 2, &refine_energies);
     result.evaluations += 2;
@@ -575,8 +612,10 @@ AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::Pattern
       x = refine_set.row(1).transpose();
       e = refine_energies[1];
     } else {
-      const int d = best_row / 2;
-      x[d] = Constrain(info[d], x[d] + delta[d]);
+      const int best_dof = best_row / 2;
+      Eigen::RowVectorXd moved = x.transpose();
+      MoveRow(moved, [&](int d) { return d == best_dof ? delta[d] : 0.0; });
+      x = moved.transpose();
       e = best_single;
     }
   }
@@ -586,7 +625,6 @@ AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::Pattern
 void AnnealedParticleFilter::Impl::Refine(const FrameObservations& obs, FrameEstimate* estimate) {
   if (options.refine.rounds <= 0) return;
   const int evaluations_before = estimate->evaluations;
-  const int dofs = layout.Size();
   const Eigen::VectorXd start = estimate->state;
   const SearchResult found = PatternSearch(obs, start, estimate->energy);
   estimate->evaluations += found.evaluations;
@@ -594,11 +632,9 @@ void AnnealedParticleFilter::Impl::Refine(const FrameObservations& obs, FrameEst
     estimate->state = found.state;
     estimate->energy = EnergyOfState(obs, found.state, &estimate->terms);
     ++estimate->evaluations;
-    Eigen::VectorXd shift(dofs);
-    for (int d = 0; d < dofs; ++d) shift[d] = Difference(d, found.state[d], start[d]);
+    const Eigen::VectorXd shift = StepBetween(start, found.state);
     for (int i = 0; i < particles.rows(); ++i)
-      for (int d = 0; d < dofs; ++d)
-        particles(i, d) = Constrain(info[d], particles(i, d) + shift[d]);
+      MoveRow(particles.row(i), [&](int d) { return shift[d]; });
   }
   estimate->refine_evaluations = estimate->evaluations - evaluations_before;
 }
@@ -784,11 +820,10 @@ AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::Search(
     pool.ForRange(n, 8, [&](int begin, int end) {
       for (int i = begin; i < end; ++i) {
         RandomStream random(options.seed, StreamId(frame, layer_base + layer, i));
-        for (int d = 0; d < dofs; ++d) {
-          double value = search_parent(search_indices[i], d);
-          if (refine_stddev[d] > 0) value += scale * refine_stddev[d] * random.Normal();
-          search(i, d) = Constrain(info[d], value);
-        }
+        search.row(i) = search_parent.row(search_indices[i]);
+        MoveRow(search.row(i), [&](int d) {
+          return refine_stddev[d] > 0 ? scale * refine_stddev[d] * random.Normal() : 0.0;
+        });
       }
     });
     rows = n;
@@ -867,8 +902,7 @@ AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::SearchH
                   const Eigen::VectorXd& hypothesis = hypotheses[i % kHypotheses];
                   row = hypothesis.transpose();
                   if (i < kHypotheses) return;
-                  for (int d = 0; d < dofs; ++d)
-                    row[d] = Constrain(info[d], hypothesis[d] + refine[d] * random.Normal());
+                  MoveRow(row, [&](int d) { return refine[d] * random.Normal(); });
                 });
 }
 
@@ -935,10 +969,14 @@ void AnnealedParticleFilter::Impl::Recover(const FrameObservations& obs, int fra
   diagnose();
   // Every particle moves to the recovered estimate; the older estimate is shifted by the same
   // change so the velocity (root translation) is kept.
-  const Eigen::VectorXd change = estimate->state - before;
+  const Eigen::VectorXd change = StepBetween(before, estimate->state);
   for (int i = 0; i < options.particles; ++i) particles.row(i) = estimate->state.transpose();
   if (!estimates.empty()) estimates.back() = estimate->state;
-  if (estimates.size() == 2) estimates.front() += change;
+  if (estimates.size() == 2) {
+    Eigen::RowVectorXd front = estimates.front().transpose();
+    MoveRow(front, [&](int d) { return change[d]; });
+    estimates.front() = front.transpose();
+  }
 }
 
 AnnealedParticleFilter::AnnealedParticleFilter(const BodyModel& body,
@@ -992,6 +1030,18 @@ AnnealedParticleFilter::AnnealedParticleFilter(const BodyModel& body,
     if (found != 3) continue;
     for (int k = 0; k < 3; ++k) s.info[group.dof[k]].group = static_cast<int>(s.groups.size());
     s.groups.push_back(group);
+  }
+  // Root turns: the root's three rotation channels, when unbounded, step as one rotation.
+  for (int g = 0; g < static_cast<int>(s.groups.size()) && s.options.turn_root; ++g) {
+    const RotationGroup& group = s.groups[g];
+    if (skeleton.joint(group.joint).parent >= 0) continue;
+    bool unbounded = true;
+    for (int k = 0; k < 3; ++k)
+      unbounded = unbounded && s.info[group.dof[k]].kind == DofKind::kCircular;
+    if (!unbounded) continue;
+    s.turn_group = g;
+    for (int k = 0; k < 3; ++k)
+      s.info[group.dof[k]].turn_axis = static_cast<int>(group.order.axes[k]);
   }
   // Hierarchical partition: limbs = joints at or below the hips, clavicles and shoulders.
   std::vector<bool> limb(skeleton.NumJoints(), false);
@@ -1158,9 +1208,8 @@ FrameEstimate AnnealedParticleFilter::Track(const FrameObservations& observation
   std::optional<Eigen::VectorXd> velocity;
   s.frame_stddev = s.options.initial_stddev;
   if (s.estimates.size() == 2) {
-    Eigen::VectorXd step(s.layout.Size());
-    for (int d = 0; d < s.layout.Size(); ++d)
-      step[d] = s.Difference(d, s.estimates[1][d], s.estimates[0][d]);
+    // (Root turns: the root rotation's entries are the turn vector from x_{t-2} to x_{t-1}.)
+    const Eigen::VectorXd step = s.StepBetween(s.estimates[0], s.estimates[1]);
     // Adaptive first-layer stddev: max(sigma_0, g |v|), capped, for the DOFs whose motion the
     // temporal model does not predict.
     const auto predicted = [&](int d) {
@@ -1396,6 +1445,51 @@ Eigen::VectorXd AnnealedParticleFilter::Impl::TurnRoot(const Eigen::VectorXd& st
   return turned;
 }
 
+void AnnealedParticleFilter::Impl::TurnRootBy(Eigen::Ref<Eigen::RowVectorXd> row,
+                                              const Eigen::Vector3d& v) const {
+  const RotationGroup& group = groups[turn_group];
+  const Eigen::Vector3d q(row[group.dof[0]], row[group.dof[1]], row[group.dof[2]]);
+  const double angle = v.norm();
+  const Eigen::Matrix3d turn = angle > 0 ? Eigen::AngleAxisd(angle, v / angle).toRotationMatrix()
+                                         : Eigen::Matrix3d::Identity();
+  const Eigen::Vector3d a =
+      EulerFromRotation(turn * RotationFromEuler(q, group.order), group.order);
+  // The two Euler solutions of one rotation: a and (a0 + pi, pi - a1, a2 + pi); the nearer to q.
+  const std::array<Eigen::Vector3d, 2> solutions = {
+      a, Eigen::Vector3d(a[0] + kPi, kPi - a[1], a[2] + kPi)};
+  double best_distance = kInfinite;
+  for (const Eigen::Vector3d& solution : solutions) {
+    double distance = 0.0;
+    for (int k = 0; k < 3; ++k) distance += std::abs(WrapAngle(solution[k] - q[k]));
+    if (distance < best_distance) {
+      best_distance = distance;
+      for (int k = 0; k < 3; ++k) row[group.dof[k]] = WrapAngle(solution[k]);
+    }
+  }
+}
+
+Eigen::Vector3d AnnealedParticleFilter::Impl::RootTurnBetween(
+    const Eigen::Ref<const Eigen::RowVectorXd>& a,
+    const Eigen::Ref<const Eigen::RowVectorXd>& b) const {
+  if (turn_group < 0) return Eigen::Vector3d::Zero();
+  const RotationGroup& group = groups[turn_group];
+  const auto rotation = [&](const Eigen::Ref<const Eigen::RowVectorXd>& x) {
+    return RotationFromEuler(Eigen::Vector3d(x[group.dof[0]], x[group.dof[1]], x[group.dof[2]]),
+                             group.order);
+  };
+  const Eigen::AngleAxisd turn(rotation(b) * rotation(a).transpose());
+  return turn.angle() * turn.axis();
+}
+
+Eigen::VectorXd AnnealedParticleFilter::Impl::StepBetween(const Eigen::VectorXd& a,
+                                                          const Eigen::VectorXd& b) const {
+  const Eigen::Vector3d turn = RootTurnBetween(a.transpose(), b.transpose());
+  Eigen::VectorXd step(a.size());
+  for (int d = 0; d < a.size(); ++d)
+    step[d] = info[d].turn_axis >= 0 ? turn[info[d].turn_axis] : Difference(d, b[d], a[d]);
+  return step;
+}
+
 Eigen::VectorXd AnnealedParticleFilter::InitialiseStanding(const FrameObservations& first_frame,
                                                            const Eigen::Vector3d& world_up) {
   Impl& s = *impl_;
@@ -1591,9 +1685,9 @@ AutoStartReport AnnealedParticleFilter::InitialiseAuto(const FrameObservations& 
             torso_stddev, [&](int i, RandomStream& random, Eigen::Ref<Eigen::RowVectorXd> row) {
               row = centre.transpose();
               if (i == 0) return;
-              for (int d = 0; d < dofs; ++d)
-                if (torso_stddev[d] > 0)
-                  row[d] = Constrain(s.info[d], centre[d] + 2.0 * torso_stddev[d] * random.Normal());
+              s.MoveRow(row, [&](int d) {
+                return torso_stddev[d] > 0 ? 2.0 * torso_stddev[d] * random.Normal() : 0.0;
+              });
             });
         report.evaluations += torso.evaluations;
         if (torso.energy < best.energy) best = torso;

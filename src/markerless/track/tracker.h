@@ -42,12 +42,32 @@
 // history, so the flag persists until the energy returns to its running level, or for at most 15
 // frames in a row: then the history restarts and the new level becomes the running level.
 //
+// Root turns (AnnealingOptions::turn_root, an option). The root's orientation is three Euler
+// channels (CMU ASF: XYZ), and a step per channel is not a step of the body: with the middle angle
+// near +-90 degrees (gimbal lock; in CMU's Y-up ASF, a subject facing along +-X) the first and
+// third channels turn about nearly the same axis, so no proposal turns the body about the missing
+// one, while the channels' own values jump by tens of degrees for a small turn (the truth of CMU
+// boxing 13_17 is within 10 degrees of the lock in 75 % of its frames, and moves rx or rz by more
+// than 0.1 rad in a quarter of its 60 Hz frames). So the root's three rotation DOFs (when
+// unbounded) step together as a rotation: R(q') = Exp(v) R(q), v the rotation vector whose
+// component about axis a (x, y, z of the frame the Euler angles turn in) is the step drawn for the
+// channel about a (stddev sigma_0 of that channel), and q' the Euler solution nearest q. The
+// velocity, the adaptive stddev, the refinement's moves and the shifts of particles after a
+// refinement or recovery use the same turn vectors (the velocity's is the turn from x_{t-2} to
+// x_{t-1}; the first layer's step is the velocity plus the noise, summed as rotation vectors).
+// Measured (actor = MakeHuman base mesh, tracker = proxy741, 4-camera ring at 640x480, centred,
+// segmented masks, --init truth, the other defaults): CMU boxing 13_17, seeds 1-4, 83.8 mm mean
+// with turns against 71.6 mm with Euler steps (worse on 3 of 4 seeds; 69.9 against 61.2 mm over
+// seeds 1-3 with sigma_0 0.05 rad for the turns); golf 64_01, seeds 1-3, 104 against 111 mm. The
+// mean energies of the turns' estimates were lower on every golf seed, but the joint errors come
+// from lost arms either way. So Euler steps stay the default (`--root-turns` for turns).
+//
 // Adaptive proposals (AnnealingOptions::velocity_noise_gain = g > 0): the first layer of each
 // stage perturbs DOF d with stddev max(sigma_0,d, g |v_d|), v = x_{t-1} - x_{t-2} of DOF d (angle
 // differences wrapped), capped at a quarter of the DOF's limit range (0.5 rad / 0.1 m where
 // unbounded), for every DOF whose motion the temporal model does not predict (all but the root
-// translation by default); later layers shrink it by alpha as before. A limb that moved fast in the last frame
-// gets proposals wide enough to follow it; one at rest keeps the narrow sigma_0.
+// translation by default); later layers shrink it by alpha as before. A limb that moved fast in the
+// last frame gets proposals wide enough to follow it; one at rest keeps the narrow sigma_0.
 //
 // Limb layers (AnnealingOptions::limb_layers): with the hierarchical schedule the stage-2 layers
 // perturb one limb each, in the order left arm, right arm, left leg, right leg, repeating; the
@@ -163,6 +183,10 @@ struct AnnealingOptions {
   bool hierarchical = true;        // partitioned annealing (file comment), same total evaluations;
                                    // false: the flat schedule (every DOF in every layer)
   double velocity_noise_gain = 1.0;  // g of the adaptive first-layer stddev (>= 0; 0: sigma_0 only)
+  // Root turns (file comment): the root's rotation steps as one rotation, R' = Exp(v) R, instead
+  // of one step per Euler channel (false, the default and the paper's: near gimbal lock it loses
+  // an axis, yet it tracked CMU boxing better; file comment).
+  bool turn_root = false;
   // Hierarchical only (file comment, "Limb layers"): the stage-2 layers move one limb each, in
   // turn, starting at limb_stddev_scale x the adaptive sigma_0; torso_layers layers of stage 1
   // (0: ceil(M/2)).

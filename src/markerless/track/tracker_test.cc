@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 
 #include "markerless/body/body_builders.h"
 #include "markerless/body/builtin_motion.h"
@@ -284,9 +285,73 @@ TEST(AnnealedParticleFilter, AveragesTheRootRotationAcrossPi) {
   EXPECT_GT(straddling, 0);
 }
 
+// Near gimbal lock (the root's middle Euler angle at 90 degrees) a step per Euler channel turns
+// the body about two axes only: the first and third channels turn about the same one. Root turns
+// step about all three. Checked on the particle cloud after one layer from a state at the lock:
+// the covariance of the particles' turns from that state (rotation vectors) has a third
+// eigenvalue near zero with Euler steps, and about sigma_0^2 with turns.
+TEST(AnnealedParticleFilter, RootTurnsStepAboutEveryAxisAtGimbalLock) {
+  Scene& scene = SharedScene();
+  const Motion motion = Walk(0.1);
+  const Skeleton& skeleton = scene.body.skeleton;
+  const DofLayout& layout = scene.body.layout;
+  const EulerOrder order = skeleton.joint(0).rotation_order;
+  std::array<int, 3> root_dof{-1, -1, -1};  // the state DOF turning about order.axes[k]
+  for (int d = 0; d < layout.Size(); ++d) {
+    if (layout.dofs[d].joint != 0) continue;
+    const int channel = layout.dofs[d].frame_index - skeleton.ChannelOffset(0);
+    const DofType type = skeleton.joint(0).channels[channel];
+    for (int k = 0; k < 3; ++k)
+      if (static_cast<int>(type) ==
+          static_cast<int>(DofType::kRx) + static_cast<int>(order.axes[k]))
+        root_dof[k] = d;
+  }
+  ASSERT_TRUE(root_dof[0] >= 0 && root_dof[1] >= 0 && root_dof[2] >= 0);
+  Eigen::VectorXd start = scene.TrueState(motion.Frame(0));
+  start[root_dof[0]] = 0.3;
+  start[root_dof[1]] = 0.5 * kPi;  // the lock
+  start[root_dof[2]] = -0.2;
+  const Eigen::Matrix3d start_rotation = RotationFromEuler(
+      Eigen::Vector3d(start[root_dof[0]], start[root_dof[1]], start[root_dof[2]]), order);
+  const double sigma = DefaultInitialStddev(layout)[root_dof[0]];
+  for (const bool turns : {false, true}) {
+    AnnealingOptions options = SmallOptions();
+    options.particles = 200;
+    options.layers = 1;
+    options.hierarchical = false;
+    options.refine.rounds = 0;
+    options.recovery.enabled = false;
+    options.turn_root = turns;
+    AnnealedParticleFilter filter(scene.body, options);
+    filter.Initialise(start);
+    filter.Track(scene.Observe(motion.Frame(0)), 0);
+    Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+    const auto& particles = filter.particles();
+    for (int i = 0; i < particles.rows(); ++i) {
+      const Eigen::Matrix3d r =
+          RotationFromEuler(Eigen::Vector3d(particles(i, root_dof[0]), particles(i, root_dof[1]),
+                                            particles(i, root_dof[2])),
+                            order);
+      const Eigen::AngleAxisd turn(r * start_rotation.transpose());
+      const Eigen::Vector3d v = turn.angle() * turn.axis();
+      covariance += v * v.transpose() / static_cast<double>(particles.rows());
+    }
+    const Eigen::Vector3d eigenvalues =
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(covariance).eigenvalues();
+    std::printf("%s steps at gimbal lock: turn variances %.2g %.2g %.2g (sigma_0^2 %.2g)\n",
+                turns ? "turn" : "Euler", eigenvalues[0], eigenvalues[1], eigenvalues[2],
+                sigma * sigma);
+    if (turns)
+      EXPECT_GT(eigenvalues[0], 0.2 * sigma * sigma);
+    else
+      EXPECT_LT(eigenvalues[0], 0.02 * sigma * sigma);
+    EXPECT_LT(eigenvalues[2], 4.0 * sigma * sigma);
+  }
+}
+
 TEST(AnnealedParticleFilter, SameResultsForOneAndTwoThreads) {
   const Motion motion = Walk(0.2);
-  // flat; hierarchical; hierarchical with limb layers and refinement
+  // flat; hierarchical with root turns; hierarchical with limb layers and refinement
   for (const int variant : {0, 1, 2}) {
     AnnealingOptions options = SmallOptions();
     options.particles = 40;
@@ -296,6 +361,7 @@ TEST(AnnealedParticleFilter, SameResultsForOneAndTwoThreads) {
     options.limb_layers = variant == 2;
     options.refine.rounds = variant == 2 ? 2 : 0;
     options.torso_layers = variant == 2 ? 2 : 0;
+    options.turn_root = variant == 1;
     // 1 and 2 threads; and 1 thread rendering every layer's whole body (the incremental limb
     // layers are exact, so the results are the same bytes).
     std::vector<SequenceResult> results;

@@ -23,7 +23,8 @@ std::string InvalidInputMessage(F&& f) {
   return "";
 }
 
-// A fresh empty folder under the system temp dir, unique to the running test.
+// A fresh empty folder under the system temp dir, unique to the running test and process;
+// removed when the process ends unless a test failed.
 std::filesystem::path MakeTempDir();
 
 // Path of a file in the shared data folder; only valid after MARKERLESS_REQUIRE_SHARED_DATA.
