@@ -115,18 +115,26 @@ int ClosestChannel(const Skeleton& skeleton, const JointTransforms& rest, int jo
   return best;
 }
 
-// The skeleton's limits where bounded, the default where not.
-ChannelLimits CombineLimits(const ChannelLimits& own, const ChannelLimits& fallback) {
+// kSkeleton: the skeleton's limits where bounded, the default where not; kWidest: the wider of
+// the two on each side; kAnatomical: the default.
+ChannelLimits CombineLimits(const ChannelLimits& own, const ChannelLimits& fallback,
+                            JointLimitSource source) {
+  if (source == JointLimitSource::kAnatomical) return fallback;
   ChannelLimits limits{std::isfinite(own.lower) ? own.lower : fallback.lower,
                        std::isfinite(own.upper) ? own.upper : fallback.upper};
+  if (source == JointLimitSource::kWidest) {
+    limits.lower = std::min(limits.lower, fallback.lower);
+    limits.upper = std::max(limits.upper, fallback.upper);
+  }
   if (limits.lower > limits.upper) return own;  // a one-sided bound beyond the default range
   return limits;
 }
 
 class LayoutBuilder {
  public:
-  LayoutBuilder(const Skeleton& skeleton, DofLayout* layout)
-      : skeleton_(skeleton), layout_(layout) {
+  LayoutBuilder(const Skeleton& skeleton, DofLayout* layout,
+                JointLimitSource limits = JointLimitSource::kSkeleton)
+      : skeleton_(skeleton), layout_(layout), limit_source_(limits) {
     ComputeJointTransforms(skeleton, skeleton.RestFrame(), &rest_);
     axes_ = ComputeBodyAxes(skeleton, rest_);
   }
@@ -169,7 +177,7 @@ class LayoutBuilder {
       ChannelLimits fallback{ranges.range[k][0] * kDegree, ranges.range[k][1] * kDegree};
       if (right_side && k != 0) fallback = Mirrored(fallback);
       if (cos[k] < 0) fallback = Mirrored(fallback);
-      Add(joint, c, CombineLimits(skeleton_.joint(joint).limits[c], fallback));
+      Add(joint, c, CombineLimits(skeleton_.joint(joint).limits[c], fallback, limit_source_));
     }
   }
 
@@ -181,7 +189,7 @@ class LayoutBuilder {
                       : ClosestChannel(skeleton_, rest_, joint, channels, hinge_axis);
     ChannelLimits fallback{kHingeRange[0] * kDegree, kHingeRange[1] * kDegree};
     if (ChannelAxis(skeleton_, rest_, joint, c).dot(hinge_axis) < 0) fallback = Mirrored(fallback);
-    Add(joint, c, CombineLimits(skeleton_.joint(joint).limits[c], fallback));
+    Add(joint, c, CombineLimits(skeleton_.joint(joint).limits[c], fallback, limit_source_));
   }
 
   // All rotation channels but, when there are 3, the one closest to `twist_axis`.
@@ -204,6 +212,7 @@ class LayoutBuilder {
  private:
   const Skeleton& skeleton_;
   DofLayout* layout_;
+  JointLimitSource limit_source_;
   JointTransforms rest_;
   BodyAxes axes_;
 };
@@ -246,6 +255,26 @@ SkeletonMotion AlignHingesForTracking(const Skeleton& skeleton, const Motion& mo
   return result;
 }
 
+const char* JointLimitSourceName(JointLimitSource source) {
+  switch (source) {
+    case JointLimitSource::kSkeleton:
+      return "skeleton";
+    case JointLimitSource::kWidest:
+      return "widest";
+    case JointLimitSource::kAnatomical:
+      return "anatomical";
+  }
+  return "?";
+}
+
+JointLimitSource JointLimitSourceFromName(const std::string& name) {
+  for (const JointLimitSource source :
+       {JointLimitSource::kSkeleton, JointLimitSource::kWidest, JointLimitSource::kAnatomical})
+    if (name == JointLimitSourceName(source)) return source;
+  MARKERLESS_THROW(InvalidInputError, "joint limits '{}': expected skeleton, widest or anatomical",
+                   name);
+}
+
 DofLayout MakeTrackingLayout(const Skeleton& skeleton, const TrackingLayoutOptions& options) {
   DofLayout layout;
   if (options.base_frame.size() == 0) {
@@ -256,7 +285,7 @@ DofLayout MakeTrackingLayout(const Skeleton& skeleton, const TrackingLayoutOptio
                      options.base_frame.size(), skeleton.NumChannels());
     layout.base_frame = options.base_frame;
   }
-  LayoutBuilder builder(skeleton, &layout);
+  LayoutBuilder builder(skeleton, &layout, options.limits);
 
   builder.AddRoot(RequireJoint(skeleton, "humanoid_root"));
   if (options.spine) {

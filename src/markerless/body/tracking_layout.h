@@ -50,11 +50,24 @@
 
 namespace markerless {
 
+// Where the layout's joint limits come from (file comment, "Limits"). kSkeleton: the skeleton's
+// own limits where bounded, the anatomical default elsewhere. kWidest: the wider of the two on
+// each side: CMU's ASF limits are narrower than the subjects' own motions, e.g. the golf swing
+// 64_01 holds a shoulder channel beyond its ASF limit in 85 % of its frames (by up to 50 degrees),
+// the dance 05_02 in 36 % (up to 168), bending down 02_06 in 30 % (20). kAnatomical: the defaults
+// alone. The root keeps the skeleton's limits in every case.
+enum class JointLimitSource { kSkeleton, kWidest, kAnatomical };
+
+// "skeleton" / "widest" / "anatomical", and back (InvalidInputError naming any other name).
+const char* JointLimitSourceName(JointLimitSource source);
+JointLimitSource JointLimitSourceFromName(const std::string& name);
+
 struct TrackingLayoutOptions {
   bool ankles = false;         // + 2 DOF per ankle (flexion and inversion)
   bool wrists = false;         // + 1 DOF per wrist (CMU ASF lwrist) or 2 (3-channel wrists)
   bool spine = false;          // + 3 DOF at the mid-spine joint [vl1] (CMU upperback/Chest)
   Eigen::VectorXd base_frame{};  // values of the channels that are not free; empty: the rest pose
+  JointLimitSource limits = JointLimitSource::kSkeleton;
 };
 
 // The anatomical flexion axes of the elbows and knees (world, at the rest pose) by which the

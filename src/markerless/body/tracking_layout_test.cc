@@ -191,6 +191,38 @@ TEST(TrackingLayout, KeepsOneSidedSkeletonBounds) {
   EXPECT_NEAR(DofNamed(layout, "ltibia.Rx").limits.upper, 160 * kDeg, 1e-12);
 }
 
+// The limit sources: a skeleton bound narrower than the default (the sample humanoid's shoulder
+// given ASF-like limits) is kept, widened to the default, or replaced by it; the root keeps the
+// skeleton's. Names round-trip; other names are refused.
+TEST(TrackingLayout, LimitSourcesKeepWidenOrReplaceTheSkeletonsLimits) {
+  Skeleton skeleton;
+  const Skeleton humanoid = MakeSampleHumanoid();
+  for (Joint joint : humanoid.joints()) {
+    if (joint.name == "lhumerus")
+      for (ChannelLimits& limits : joint.limits) limits = {-60 * kDeg, 90 * kDeg};
+    skeleton.AddJoint(joint);
+  }
+  const std::string dof = "lhumerus.Rx";
+  const ChannelLimits fallback =
+      DofNamed(MakeTrackingLayout(humanoid), dof).limits;  // the default (no skeleton limits)
+  ASSERT_LT(fallback.lower, -60 * kDeg);
+  ASSERT_GT(fallback.upper, 90 * kDeg);
+  TrackingLayoutOptions options;
+  const ChannelLimits own = DofNamed(MakeTrackingLayout(skeleton, options), dof).limits;
+  EXPECT_DOUBLE_EQ(own.lower, -60 * kDeg);
+  EXPECT_DOUBLE_EQ(own.upper, 90 * kDeg);
+  for (const JointLimitSource source : {JointLimitSource::kWidest, JointLimitSource::kAnatomical}) {
+    options.limits = source;
+    const DofLayout layout = MakeTrackingLayout(skeleton, options);
+    EXPECT_DOUBLE_EQ(DofNamed(layout, dof).limits.lower, fallback.lower)
+        << JointLimitSourceName(source);
+    EXPECT_DOUBLE_EQ(DofNamed(layout, dof).limits.upper, fallback.upper)
+        << JointLimitSourceName(source);
+    EXPECT_EQ(JointLimitSourceFromName(JointLimitSourceName(source)), source);
+  }
+  EXPECT_THROW(JointLimitSourceFromName("asf"), InvalidInputError);
+}
+
 // Setting a hinge DOF into its flexion range bends the limb the anatomical way.
 void ExpectHingesBendForward(const Skeleton& skeleton, const DofLayout& layout) {
   const EvalJointSet eval = MakeEvalJointSet(skeleton);

@@ -1,5 +1,8 @@
 #include "markerless/exe/cli_options.h"
 
+#include <map>
+#include <string>
+
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -177,9 +180,21 @@ void AddRobustnessFlags(CLI::App* app, AnnealingOptions* annealing) {
                 "Search the heading (and with --recovery-attempts > 0 suspect limbs) from the "
                 "silhouettes when a part looks wrong (track/tracker.h); default on");
   app->add_option("--recovery-attempts", annealing->recovery.max_attempts,
-                  "Limb searches per frame at most (0..4; 0: the heading only, the default: on the "
-                  "CMU boxing take limb searches made the error worse)")
+                  "Limb searches per frame at most (0..4; 0: the heading only). Default 2, arms "
+                  "only: on the CMU accuracy set they lowered the dance's error from 139 to 42 mm "
+                  "and the kick's, golf's and bending's, and raised boxing's from 61 to 77 mm")
       ->capture_default_str();
+  static const std::map<std::string, LegSearch> kLegSearches = {
+      {"never", LegSearch::kNever},
+      {"suspect", LegSearch::kWhenSuspect},
+      {"always", LegSearch::kAlways}};
+  app->add_option(
+         "--leg-searches", annealing->recovery.legs,
+         "Which legs the limb searches (--recovery-attempts > 0) search: never (arms only, "
+         "the default: on the CMU walk 07_05 they put a right leg wrong), suspect (a leg "
+         "whose own pixels lie off the silhouettes), always (like the arms)")
+      ->transform(CLI::CheckedTransformer(kLegSearches, CLI::ignore_case))
+      ->default_str(LegSearchName(annealing->recovery.legs));
   app->add_option("--recovery-candidates", annealing->recovery.candidates,
                   "Candidates drawn per recovery search (0: 2 N)")
       ->capture_default_str();
@@ -205,6 +220,16 @@ void AddLayoutFlags(CLI::App* app, TrackingLayoutOptions* layout) {
                 fmt::format("Track the mid-spine (+3 DOF); default {}", layout->spine ? "on" : "off"));
   app->add_flag("--ankles", layout->ankles, "Track the ankles (+2 DOF each)");
   app->add_flag("--wrists", layout->wrists, "Track the wrists (+1 or 2 DOF each)");
+  static const std::map<std::string, JointLimitSource> kLimitSources = {
+      {"skeleton", JointLimitSource::kSkeleton},
+      {"widest", JointLimitSource::kWidest},
+      {"anatomical", JointLimitSource::kAnatomical}};
+  app->add_option("--joint-limits", layout->limits,
+                  "Joint limits of the tracked joints: skeleton (the skeleton's own where it has "
+                  "them, e.g. an ASF's, else anatomical defaults), widest (the wider of the two), "
+                  "anatomical (the defaults alone); body/tracking_layout.h")
+      ->transform(CLI::CheckedTransformer(kLimitSources, CLI::ignore_case))
+      ->default_str(JointLimitSourceName(layout->limits));
 }
 
 void AddVerbosityFlags(CLI::App* app, Verbosity* verbosity) {

@@ -293,12 +293,20 @@ TEST(TrackCommand, ScheduleAndRefinementFlagsReachTheTracker) {
                            "--no-limb-layers",
                            "--torso-layers",
                            "1",
-                           "--root-turns"}),
+                           "--root-turns",
+                           "--recovery-attempts",
+                           "1",
+                           "--leg-searches",
+                           "never",
+                           "--joint-limits",
+                           "widest"}),
             0);
   ::testing::internal::GetCapturedStdout();
   const TrackingResultInfo info = ReadTrackingResultInfo(dir / "result");
   ExpectContains(info.options_json, "\"temporal\":\"root_pose\"");
   ExpectContains(info.options_json, "root_turns; refine=2x0.05; torso_layers=1; limb_layers=off");
+  ExpectContains(info.options_json, "arms_only");
+  ExpectContains(info.options_json, "\"layout_limits\":\"widest\"");
 }
 
 // Input errors found after parsing reach main (which prints them) as InvalidInputError with a

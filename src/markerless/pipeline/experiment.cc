@@ -174,20 +174,26 @@ std::string CaptureSettings(const ExperimentMotion& motion, const ExperimentOpti
 std::string RunSettings(const std::string& capture_settings, const ExperimentOptions& options) {
   const AnnealingOptions& a = options.annealing;
   return fmt::format(
-      "{}; N={}; M={}; alpha={}; temporal={}; sigma_0={}/{}/{}; resolution={}; contour_weight={}; "
-      "truncation={}; {}{}{}",
-      capture_settings, a.particles, a.layers, a.survival_rate, TemporalModelName(a.temporal),
-      options.sigma.translation, options.sigma.root_rotation, options.sigma.joint_rotation,
-      options.observation.tracking_size, options.energy.contour_weight,
-      options.observation.contour_truncation,
-      // "max_frames=0" (all frames) keeps the fingerprints of experiments made before --frames.
-      options.frames.empty() ? std::string("max_frames=0") : "frames=" + options.frames,
-      // The 25-DOF layout keeps older fingerprints.
-      fmt::format("{}{}{}", options.layout.spine ? "; spine" : "",
-                  options.layout.ankles ? "; ankles" : "", options.layout.wrists ? "; wrists" : ""),
-      // The paper's filter (no adaptive proposals, no recovery) keeps older fingerprints.
-      a.velocity_noise_gain == 0 && !a.recovery.enabled ? std::string()
-                                                        : "; " + RobustnessSettings(a)) +
+             "{}; N={}; M={}; alpha={}; temporal={}; sigma_0={}/{}/{}; resolution={}; "
+             "contour_weight={}; "
+             "truncation={}; {}{}{}",
+             capture_settings, a.particles, a.layers, a.survival_rate,
+             TemporalModelName(a.temporal), options.sigma.translation, options.sigma.root_rotation,
+             options.sigma.joint_rotation, options.observation.tracking_size,
+             options.energy.contour_weight, options.observation.contour_truncation,
+             // "max_frames=0" (all frames) keeps the fingerprints of experiments made before
+             // --frames.
+             options.frames.empty() ? std::string("max_frames=0") : "frames=" + options.frames,
+             // The 25-DOF layout keeps older fingerprints.
+             fmt::format(
+                 "{}{}{}{}", options.layout.spine ? "; spine" : "",
+                 options.layout.ankles ? "; ankles" : "", options.layout.wrists ? "; wrists" : "",
+                 options.layout.limits == JointLimitSource::kSkeleton
+                     ? std::string()
+                     : std::string("; limits=") + JointLimitSourceName(options.layout.limits)),
+             // The paper's filter (no adaptive proposals, no recovery) keeps older fingerprints.
+             a.velocity_noise_gain == 0 && !a.recovery.enabled ? std::string()
+                                                               : "; " + RobustnessSettings(a)) +
          (options.corrupt.empty() ? std::string() : "; corrupt=" + options.corrupt);
 }
 
@@ -431,8 +437,11 @@ ExperimentSummary RunExperimentPipeline(
       // Tracker bodies carry the tracking layout (in the file name too); the actor's does not
       // matter, so even the actor's own skin is built again for tracking.
       const TrackingLayoutOptions& l = options.layout;
-      const std::string layout_label = fmt::format("{}{}{}", l.spine ? "_spine" : "",
-                                                   l.ankles ? "_ankles" : "", l.wrists ? "_wrists" : "");
+      const std::string layout_label = fmt::format(
+          "{}{}{}{}", l.spine ? "_spine" : "", l.ankles ? "_ankles" : "", l.wrists ? "_wrists" : "",
+          l.limits == JointLimitSource::kSkeleton
+              ? std::string()
+              : std::string("_limits_") + JointLimitSourceName(l.limits));
       const fs::path body_file = EnsureBody(
           options.out / "bodies" / (motion.name + "_" + Label(body) + layout_label + ".glb"),
           motion, body, options, /*tracker=*/true, options.layout);

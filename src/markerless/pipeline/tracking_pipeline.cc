@@ -88,6 +88,7 @@ Json OptionsJson(const TrackingPipelineOptions& options, const Capture& capture,
   json["layout_ankles"] = options.layout.ankles;
   json["layout_wrists"] = options.layout.wrists;
   json["layout_spine"] = options.layout.spine;
+  json["layout_limits"] = JointLimitSourceName(options.layout.limits);
   return json;
 }
 

@@ -171,7 +171,8 @@ TEST(TrackingPipelineTest, AutoMasksAreSegmentedFromTheBackgroundFrames) {
 
 TEST(TrackingPipelineTest, CaptureWithoutMasksOrBackgroundIsAClearError) {
   const fs::path dir = testing::MakeTempDir();
-  const fs::path& bare = testing::SharedTestCapture({.background_per_period = 0});
+  const fs::path& bare = testing::SharedTestCapture(
+      {.background_per_period = 0, .body = "procedural", .seed = 3, .video = {}});
   TrackingPipelineOptions options = FastOptions(bare, dir / "result");
   options.masks = "auto";
   const std::string message = ErrorOf<InvalidInputError>([&] { RunTrackingPipeline(options); });

@@ -120,6 +120,24 @@ double Constrain(const DofInfo& info, double value) {
 
 }  // namespace
 
+const char* LegSearchName(LegSearch legs) {
+  switch (legs) {
+    case LegSearch::kNever:
+      return "never";
+    case LegSearch::kWhenSuspect:
+      return "suspect";
+    case LegSearch::kAlways:
+      return "always";
+  }
+  return "?";
+}
+
+LegSearch LegSearchFromName(const std::string& name) {
+  for (const LegSearch legs : {LegSearch::kNever, LegSearch::kWhenSuspect, LegSearch::kAlways})
+    if (name == LegSearchName(legs)) return legs;
+  MARKERLESS_THROW(InvalidInputError, "leg searches '{}': expected never, suspect or always", name);
+}
+
 const char* TemporalModelName(TemporalModel model) {
   switch (model) {
     case TemporalModel::kZeroVelocity:
@@ -190,10 +208,14 @@ std::string RobustnessSettings(const AnnealingOptions& options) {
   return fmt::format(
       "velocity_noise={}{}; recovery=on attempts={} candidates={} refine_layers={} spread={} "
       "min_gain={} heading={} retry_frames={} part_threshold={} unexplained_threshold={} "
-      "min_part_pixels={}",
-      options.velocity_noise_gain, schedule, r.max_attempts, r.candidates, r.refine_layers, r.spread,
-      r.min_gain, r.heading ? 1 : 0, r.retry_frames, r.diagnostics.off_threshold,
-      r.diagnostics.unexplained_threshold, r.diagnostics.min_part_pixels);
+      "min_part_pixels={}{}",
+      options.velocity_noise_gain, schedule, r.max_attempts, r.candidates, r.refine_layers,
+      r.spread, r.min_gain, r.heading ? 1 : 0, r.retry_frames, r.diagnostics.off_threshold,
+      r.diagnostics.unexplained_threshold, r.diagnostics.min_part_pixels,
+      r.max_attempts == 0                 ? ""
+      : r.legs == LegSearch::kNever       ? " arms_only"
+      : r.legs == LegSearch::kWhenSuspect ? " legs_when_suspect"
+                                          : "");
 }
 
 bool RefineOptions::Check(std::string* why) const {
@@ -951,10 +973,13 @@ void AnnealedParticleFilter::Impl::Recover(const FrameObservations& obs, int fra
   std::vector<std::pair<double, int>> order;
   for (int p = 1; p < kNumTrackedParts; ++p) {
     if (!partition.found[p] || tracked_frames < retry_after[p]) continue;
+    const bool leg = p == static_cast<int>(TrackedPart::kLeftLeg) ||
+                     p == static_cast<int>(TrackedPart::kRightLeg);
+    if (leg && recovery.legs == LegSearch::kNever) continue;
     const double off = std::isnan(diagnosis.off_silhouette[p]) ? 1.0 : diagnosis.off_silhouette[p];
     if (diagnosis.suspect[p])
       order.emplace_back(2.0 + off, p);  // suspects before the rest
-    else if (diagnosis.missing_part || lost)
+    else if ((diagnosis.missing_part || lost) && !(leg && recovery.legs == LegSearch::kWhenSuspect))
       order.emplace_back(off, p);
   }
   std::sort(order.begin(), order.end(), std::greater<>());

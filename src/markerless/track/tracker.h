@@ -91,24 +91,29 @@
 // under 1 % of a frame). With recovery enabled (the default) the heading is searched whenever a
 // part is suspect, foreground is left unexplained or the frame is lost: the body turned by 180
 // degrees (and +-90, +-45) about its spine axis through the root, each hypothesis refined by
-// refine_layers flat layers over every DOF. With max_attempts > 0 (0 by default: on the CMU
-// boxing take the limb searches accepted wrong lower-energy arms more often than they repaired
-// one, and on 07_05, seed 1, the walk was 72 mm off at frame 59 with them, 23 mm on average
-// over frames 0-59 without) each suspect
-// limb (or, when foreground is left unexplained or the frame is lost, every limb, worst first),
-// up to max_attempts per frame, gets a wide search too: K candidates = the estimate with that
-// limb's DOFs redrawn (half uniformly within the limits, half N(estimate, spread^2) reflected
-// into them), then refine_layers annealing layers of N particles over the limb's DOFs alone
-// (survival rate alpha, stddev spread/2 shrinking by sqrt(alpha)). A search's best particle
-// replaces the estimate when its energy is lower by more than min_gain. A recovered estimate
-// replaces every particle (and the velocity history is shifted by the same change, so the root
-// velocity is kept). A part whose search found nothing better is not searched again for
-// retry_frames frames. Recovery draws come from their own stream ids (layers 2048 + 16 attempt +
-// layer), so results stay identical for any thread count; each search costs
-// (K + refine_layers N) evaluations, counted in FrameEstimate::evaluations (the heading searches
-// took 2-5 % of the evaluations on CMU boxing and dance). On 07_05 with the heading turned by
-// 180 degrees at frame 60 the heading search brought 7 of 10 seeds back under 50 mm within 30
-// frames (none without it; 5 of 10 with the limb searches as well; README).
+// refine_layers flat layers over every DOF. With max_attempts > 0 (2 by default, arms only) each
+// suspect limb (or, when foreground is left unexplained or the frame is lost, every limb, worst
+// first), up to max_attempts per frame, gets a wide search too; the legs only as
+// RecoveryOptions::legs says (by default never: only the arms are searched). Measured on issue 12's
+// accuracy set (actor = MakeHuman base mesh, tracker = proxy741, 3 seeds, segmented masks, --init
+// truth; README): arm searches took the dance 05_02 from 138.7 to 42.1 mm, the kick 10_05 from 53.2
+// to 38.3, bending down 02_06 from 89.3 to 71.2, golf 64_01 from 111.1 to 99.9, the jumping jacks
+// 13_29 from 33.6 to 28.5, left the three walks unchanged (no search was accepted), and made boxing
+// 13_17 worse (61.2 to 77.4 mm: arms held in front of the torso, which a wrong lower-energy pose
+// explains as well). Leg searches as well repaired bending down on some seeds but put a walker's
+// right leg wrong (07_05, seeds 1-2: 35 and 51 mm against 28 and 24) by accepting lower-energy
+// wrong legs. A search: K candidates = the estimate with that limb's DOFs redrawn (half uniformly
+// within the limits, half N(estimate, spread^2) reflected into them), then refine_layers annealing
+// layers of N particles over the limb's DOFs alone (survival rate alpha, stddev spread/2 shrinking
+// by sqrt(alpha)). A search's best particle replaces the estimate when its energy is lower by more
+// than min_gain. A recovered estimate replaces every particle (and the velocity history is shifted
+// by the same change, so the root velocity is kept). A part whose search found nothing better is
+// not searched again for retry_frames frames. Recovery draws come from their own stream ids (layers
+// 2048 + 16 attempt + layer), so results stay identical for any thread count; each search costs (K
+// + refine_layers N) evaluations, counted in FrameEstimate::evaluations (the heading searches took
+// 2-5 % of the evaluations on CMU boxing and dance). On 07_05 with the heading turned by 180
+// degrees at frame 60 the heading search brought 7 of 10 seeds back under 50 mm within 30 frames
+// (none without it; 5 of 10 with the limb searches as well; README).
 #pragma once
 
 #include <Eigen/Core>
@@ -150,6 +155,14 @@ std::string RobustnessSettings(const AnnealingOptions& options);
 const char* TemporalModelName(TemporalModel model);
 TemporalModel TemporalModelFromName(const std::string& name);
 
+// Which legs the recovery's limb searches consider (file comment, "Failure detection and
+// recovery"): none (arms only), a leg only when it is itself suspect (not merely because
+// foreground is left unexplained), or like the arms.
+enum class LegSearch { kNever, kWhenSuspect, kAlways };
+// "never" / "suspect" / "always", and back (InvalidInputError naming any other name).
+const char* LegSearchName(LegSearch legs);
+LegSearch LegSearchFromName(const std::string& name);
+
 // Failure detection and recovery (file comment).
 struct RecoveryOptions {
   bool diagnose = true;                 // diagnose every estimate (FrameEstimate::diagnostics)
@@ -159,7 +172,8 @@ struct RecoveryOptions {
   int refine_layers = 3;                // annealing layers after the draw (>= 1)
   double spread = 0.6;                  // stddev of the Gaussian half of the draw [rad or m]
   double min_gain = 0.004;              // accept when E drops by more than this (>= 0)
-  int max_attempts = 0;                 // limb searches per frame (0..4; 0: the heading only)
+  int max_attempts = 2;                 // limb searches per frame (0..4; 0: the heading only)
+  LegSearch legs = LegSearch::kNever;   // which legs the limb searches may search
   bool heading = true;                  // also search the heading (torso suspect or lost)
   int retry_frames = 8;                 // frames before a part whose search failed is tried again
   bool Check(std::string* why = nullptr) const;

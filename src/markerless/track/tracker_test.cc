@@ -457,12 +457,14 @@ struct CorruptionResult {
   std::string recovered;   // what recovery reported, frame by frame
 };
 
-CorruptionResult TrackWithCorruption(const Corruption& corruption, std::uint64_t seed) {
+CorruptionResult TrackWithCorruption(const Corruption& corruption, std::uint64_t seed,
+                                     LegSearch legs = LegSearch::kAlways) {
   Scene& scene = SharedScene();
   const Motion motion = Walk(0.7);
   AnnealingOptions options = SmallOptions();
   options.recovery.enabled = true;
   options.recovery.max_attempts = 2;  // the limb searches too
+  options.recovery.legs = legs;
   options.seed = seed;
   AnnealedParticleFilter filter(scene.body, options);
   filter.Initialise(scene.TrueState(motion.Frame(0)));
@@ -542,6 +544,18 @@ TEST(AnnealedParticleFilter, RecoversAWrongLimbOrHeading) {
     }
     EXPECT_GE(back, heading ? 2 : 1) << c.name;
   }
+}
+
+// Arms-only limb searches (RecoveryOptions::legs never) leave a wrong leg to the
+// annealing: nothing recovered names a leg; the arms are still searched.
+TEST(AnnealedParticleFilter, ArmsOnlyLimbSearchesNeverSearchALeg) {
+  const CorruptionResult legs =
+      TrackWithCorruption(Corruption{"right leg", "r_hip", "r_ankle", 1.2}, 7, LegSearch::kNever);
+  std::printf("right leg put wrong, arms-only searches: recovered '%s'\n", legs.recovered.c_str());
+  EXPECT_EQ(legs.recovered.find("leg"), std::string::npos) << legs.recovered;
+  const CorruptionResult arm = TrackWithCorruption(
+      Corruption{"left arm", "l_shoulder", "l_wrist", 1.2}, 7, LegSearch::kNever);
+  EXPECT_NE(arm.recovered.find("left_arm"), std::string::npos) << arm.recovered;
 }
 
 TEST(AnnealedParticleFilter, DiagnosesEveryEstimate) {
