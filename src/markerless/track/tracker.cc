@@ -326,7 +326,7 @@ struct AnnealedParticleFilter::Impl {
       if (info[d].turn_axis >= 0) {
         turn[info[d].turn_axis] = step;
         turning = turning || step != 0.0;
-      } else {
+      } else if (step != 0.0) {  // (x + 0 would turn a -0 into +0)
         row[d] = Constrain(info[d], row[d] + step);
       }
     }
