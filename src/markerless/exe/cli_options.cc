@@ -1,6 +1,7 @@
 #include "markerless/exe/cli_options.h"
 
-#include <map>
+#include <algorithm>
+#include <cctype>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -10,10 +11,38 @@
 #include "markerless/body/tracking_layout.h"
 #include "markerless/pipeline/body_fit_pipeline.h"
 #include "markerless/track/tracker.h"
+#include "markerless/util/error.h"
 
 namespace markerless {
 
 namespace {
+
+// An option whose value names an enum, in any letter case: parsed by from_name (whose
+// InvalidInputError message is the flag's error), its default shown by to_name. The names live
+// only beside the enum, so the flag cannot drift from them.
+template <typename Enum>
+void AddNamedEnumOption(CLI::App* app, const std::string& flag, Enum* target,
+                        Enum (*from_name)(const std::string&), const char* (*to_name)(Enum),
+                        const std::string& help) {
+  const auto lower = [](std::string text) {
+    std::transform(text.begin(), text.end(), text.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return text;
+  };
+  app->add_option_function<std::string>(
+         flag, [=](const std::string& value) { *target = from_name(lower(value)); }, help)
+      ->check(CLI::Validator(
+          [=](std::string& value) -> std::string {
+            try {
+              from_name(lower(value));
+              return {};
+            } catch (const InvalidInputError& error) {
+              return error.what();
+            }
+          },
+          "NAME"))
+      ->default_str(to_name(*target));
+}
 
 // A validator accepting numbers for which accept(value) holds; `rule` completes the message.
 CLI::Validator NumberValidator(bool (*accept)(double), const char* rule, const char* name) {
@@ -184,17 +213,12 @@ void AddRobustnessFlags(CLI::App* app, AnnealingOptions* annealing) {
                   "only: on the CMU accuracy set they lowered the dance's error from 139 to 42 mm "
                   "and the kick's, golf's and bending's, and raised boxing's from 61 to 77 mm")
       ->capture_default_str();
-  static const std::map<std::string, LegSearch> kLegSearches = {
-      {"never", LegSearch::kNever},
-      {"suspect", LegSearch::kWhenSuspect},
-      {"always", LegSearch::kAlways}};
-  app->add_option(
-         "--leg-searches", annealing->recovery.legs,
-         "Which legs the limb searches (--recovery-attempts > 0) search: never (arms only, "
-         "the default: on the CMU walk 07_05 they put a right leg wrong), suspect (a leg "
-         "whose own pixels lie off the silhouettes), always (like the arms)")
-      ->transform(CLI::CheckedTransformer(kLegSearches, CLI::ignore_case))
-      ->default_str(LegSearchName(annealing->recovery.legs));
+  AddNamedEnumOption(app, "--leg-searches", &annealing->recovery.legs, LegSearchFromName,
+                     LegSearchName,
+                     "Which legs the limb searches (--recovery-attempts > 0) search: never (arms "
+                     "only, the default: on the CMU walk 07_05 they put a right leg wrong), "
+                     "suspect (a leg whose own pixels lie off the silhouettes), always (like the "
+                     "arms)");
   app->add_option("--recovery-candidates", annealing->recovery.candidates,
                   "Candidates drawn per recovery search (0: 2 N)")
       ->capture_default_str();
@@ -220,16 +244,11 @@ void AddLayoutFlags(CLI::App* app, TrackingLayoutOptions* layout) {
                 fmt::format("Track the mid-spine (+3 DOF); default {}", layout->spine ? "on" : "off"));
   app->add_flag("--ankles", layout->ankles, "Track the ankles (+2 DOF each)");
   app->add_flag("--wrists", layout->wrists, "Track the wrists (+1 or 2 DOF each)");
-  static const std::map<std::string, JointLimitSource> kLimitSources = {
-      {"skeleton", JointLimitSource::kSkeleton},
-      {"widest", JointLimitSource::kWidest},
-      {"anatomical", JointLimitSource::kAnatomical}};
-  app->add_option("--joint-limits", layout->limits,
-                  "Joint limits of the tracked joints: skeleton (the skeleton's own where it has "
-                  "them, e.g. an ASF's, else anatomical defaults), widest (the wider of the two), "
-                  "anatomical (the defaults alone); body/tracking_layout.h")
-      ->transform(CLI::CheckedTransformer(kLimitSources, CLI::ignore_case))
-      ->default_str(JointLimitSourceName(layout->limits));
+  AddNamedEnumOption(app, "--joint-limits", &layout->limits, JointLimitSourceFromName,
+                     JointLimitSourceName,
+                     "Joint limits of the tracked joints: skeleton (the skeleton's own where it "
+                     "has them, e.g. an ASF's, else anatomical defaults), widest (the wider of the "
+                     "two), anatomical (the defaults alone); body/tracking_layout.h");
 }
 
 void AddVerbosityFlags(CLI::App* app, Verbosity* verbosity) {

@@ -118,6 +118,11 @@ double Constrain(const DofInfo& info, double value) {
                                          : ReflectIntoLimits(value, info.low, info.high);
 }
 
+// The two Euler solutions of one rotation, given one of them: a and (a0 + pi, pi - a1, a2 + pi).
+std::array<Eigen::Vector3d, 2> EulerSolutions(const Eigen::Vector3d& a) {
+  return {a, Eigen::Vector3d(a[0] + kPi, kPi - a[1], a[2] + kPi)};
+}
+
 }  // namespace
 
 const char* LegSearchName(LegSearch legs) {
@@ -335,12 +340,8 @@ struct AnnealedParticleFilter::Impl {
   // R(q') = Exp(v) R(q) for the root's rotation group, q' the Euler solution nearest q (each angle
   // wrapped to (-pi, pi]).
   void TurnRootBy(Eigen::Ref<Eigen::RowVectorXd> row, const Eigen::Vector3d& v) const;
-  // The rotation vector v with R(b) = Exp(v) R(a) for the root's rotation group (zero without
-  // root turns).
-  Eigen::Vector3d RootTurnBetween(const Eigen::Ref<const Eigen::RowVectorXd>& a,
-                                  const Eigen::Ref<const Eigen::RowVectorXd>& b) const;
   // Per DOF, the step that takes a to b in MoveRow's terms: Difference(d, b_d, a_d) for single
-  // DOFs, RootTurnBetween's components for the root turn.
+  // DOFs; for the root turn the rotation vector v with R(b) = Exp(v) R(a).
   Eigen::VectorXd StepBetween(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const;
 
   // The annealing of one frame (M layers); fills `estimate` and leaves the resampled last layer
@@ -595,8 +596,11 @@ AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::Pattern
   refine_energies.resize(2 * dofs + 2);
   for (int round = 0; round < r.rounds; ++round) {
     const double factor = std::ldexp(1.0, -round);
+    const auto step_of = [&](int d) {
+      return factor * r.rotation_step * (info[d].rotation ? 1.0 : 0.25);
+    };
     for (int d = 0; d < dofs; ++d) {
-      const double step = factor * r.rotation_step * (info[d].rotation ? 1.0 : 0.25);
+      const double step = step_of(d);
       for (int sign = 0; sign < 2; ++sign) {
         Eigen::Ref<Eigen::RowVectorXd> row = refine_set.row(2 * d + sign);
         row = x.transpose();
@@ -612,7 +616,7 @@ AnnealedParticleFilter::Impl::SearchResult AnnealedParticleFilter::Impl::Pattern
       const int row = refine_energies[2 * d] <= refine_energies[2 * d + 1] ? 2 * d : 2 * d + 1;
       if (!(refine_energies[row] < e)) continue;
       // The move made: the value's change (a reflection at a limit included), or the turn.
-      delta[d] = info[d].turn_axis >= 0 ? factor * r.rotation_step * (row == 2 * d ? 1.0 : -1.0)
+      delta[d] = info[d].turn_axis >= 0 ? (row == 2 * d ? step_of(d) : -step_of(d))
                                         : Difference(d, refine_set(row, d), x[d]);
       if (refine_energies[row] < best_single) {
         best_single = refine_energies[row];
@@ -695,8 +699,7 @@ void AnnealedParticleFilter::Impl::ComputeEstimate(const FrameObservations& obs,
     }
     const Eigen::Matrix3d mean = QuaternionMean(quaternions, weights).toRotationMatrix();
     const Eigen::Vector3d a = EulerFromRotation(mean, group.order);
-    const std::array<Eigen::Vector3d, 2> solutions = {
-        a, Eigen::Vector3d(a[0] + kPi, kPi - a[1], a[2] + kPi)};
+    const std::array<Eigen::Vector3d, 2> solutions = EulerSolutions(a);
     double best_cost = kInfinite;
     Eigen::Vector3d chosen = a;
     for (const Eigen::Vector3d& solution : solutions) {
@@ -1057,16 +1060,15 @@ AnnealedParticleFilter::AnnealedParticleFilter(const BodyModel& body,
     s.groups.push_back(group);
   }
   // Root turns: the root's three rotation channels, when unbounded, step as one rotation.
-  for (int g = 0; g < static_cast<int>(s.groups.size()) && s.options.turn_root; ++g) {
-    const RotationGroup& group = s.groups[g];
-    if (skeleton.joint(group.joint).parent >= 0) continue;
+  if (const RotationGroup* root = s.options.turn_root ? s.RootRotation() : nullptr) {
     bool unbounded = true;
     for (int k = 0; k < 3; ++k)
-      unbounded = unbounded && s.info[group.dof[k]].kind == DofKind::kCircular;
-    if (!unbounded) continue;
-    s.turn_group = g;
-    for (int k = 0; k < 3; ++k)
-      s.info[group.dof[k]].turn_axis = static_cast<int>(group.order.axes[k]);
+      unbounded = unbounded && s.info[root->dof[k]].kind == DofKind::kCircular;
+    if (unbounded) {
+      s.turn_group = static_cast<int>(root - s.groups.data());
+      for (int k = 0; k < 3; ++k)
+        s.info[root->dof[k]].turn_axis = static_cast<int>(root->order.axes[k]);
+    }
   }
   // Hierarchical partition: limbs = joints at or below the hips, clavicles and shoulders.
   std::vector<bool> limb(skeleton.NumJoints(), false);
@@ -1479,11 +1481,9 @@ void AnnealedParticleFilter::Impl::TurnRootBy(Eigen::Ref<Eigen::RowVectorXd> row
                                          : Eigen::Matrix3d::Identity();
   const Eigen::Vector3d a =
       EulerFromRotation(turn * RotationFromEuler(q, group.order), group.order);
-  // The two Euler solutions of one rotation: a and (a0 + pi, pi - a1, a2 + pi); the nearer to q.
-  const std::array<Eigen::Vector3d, 2> solutions = {
-      a, Eigen::Vector3d(a[0] + kPi, kPi - a[1], a[2] + kPi)};
+  // Of the two Euler solutions, the nearer to q.
   double best_distance = kInfinite;
-  for (const Eigen::Vector3d& solution : solutions) {
+  for (const Eigen::Vector3d& solution : EulerSolutions(a)) {
     double distance = 0.0;
     for (int k = 0; k < 3; ++k) distance += std::abs(WrapAngle(solution[k] - q[k]));
     if (distance < best_distance) {
@@ -1493,22 +1493,18 @@ void AnnealedParticleFilter::Impl::TurnRootBy(Eigen::Ref<Eigen::RowVectorXd> row
   }
 }
 
-Eigen::Vector3d AnnealedParticleFilter::Impl::RootTurnBetween(
-    const Eigen::Ref<const Eigen::RowVectorXd>& a,
-    const Eigen::Ref<const Eigen::RowVectorXd>& b) const {
-  if (turn_group < 0) return Eigen::Vector3d::Zero();
-  const RotationGroup& group = groups[turn_group];
-  const auto rotation = [&](const Eigen::Ref<const Eigen::RowVectorXd>& x) {
-    return RotationFromEuler(Eigen::Vector3d(x[group.dof[0]], x[group.dof[1]], x[group.dof[2]]),
-                             group.order);
-  };
-  const Eigen::AngleAxisd turn(rotation(b) * rotation(a).transpose());
-  return turn.angle() * turn.axis();
-}
-
 Eigen::VectorXd AnnealedParticleFilter::Impl::StepBetween(const Eigen::VectorXd& a,
                                                           const Eigen::VectorXd& b) const {
-  const Eigen::Vector3d turn = RootTurnBetween(a.transpose(), b.transpose());
+  Eigen::Vector3d turn = Eigen::Vector3d::Zero();
+  if (turn_group >= 0) {
+    const RotationGroup& group = groups[turn_group];
+    const auto rotation = [&](const Eigen::VectorXd& x) {
+      return RotationFromEuler(Eigen::Vector3d(x[group.dof[0]], x[group.dof[1]], x[group.dof[2]]),
+                               group.order);
+    };
+    const Eigen::AngleAxisd turn_ab(rotation(b) * rotation(a).transpose());
+    turn = turn_ab.angle() * turn_ab.axis();
+  }
   Eigen::VectorXd step(a.size());
   for (int d = 0; d < a.size(); ++d)
     step[d] = info[d].turn_axis >= 0 ? turn[info[d].turn_axis] : Difference(d, b[d], a[d]);
